@@ -1,0 +1,165 @@
+"""The ``gafd-cad`` command line.  Only this module prints, configures logging and draws
+progress bars; every stage below it logs through ``logging`` and raises GafdError."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import ExitCode, GafdError, UsageError
+
+log = logging.getLogger("gafd_cad")
+
+EPILOG = """\
+exit codes: 0 ok, 1 internal error (a bug), 2 bad command line, 3 part file unreadable,
+4 part not a usable solid, 5 gripper/materials file problem, 6 no force-closure grasp,
+7 no clash-free design, 8 gripper cannot hold the part, 9 output folder problem, 10 timeout.
+See README.md for the outputs."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit code 2
+        raise UsageError(f"{message}; see {self.prog} --help")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {v}")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="gafd-cad",
+        description="Design custom fingers for a parallel-jaw gripper from a STEP part (Generic Automated "
+                    "Finger Design). Also: 'gafd-cad rebuild params.yaml -o OUT'.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("part", type=Path, help="the workpiece, a STEP file (.step/.stp)")
+    p.add_argument("gripper", nargs="?", default=None,
+                   help="gripper template name (see --list-grippers) or a gripper YAML file "
+                        "(default: robotiq_2f85)")
+    p.add_argument("-o", "--out", type=Path, help="output folder (default: ./gafd_out/<part name>/)")
+    p.add_argument("--force", action="store_true", help="replace an earlier result in the output folder")
+    g = p.add_argument_group("data arrangement")
+    g.add_argument("--solid", type=_positive_int, help="which solid of a multi-solid STEP file (1-based)")
+    g.add_argument("--part-material", help="workpiece material (default: abs); see templates/materials.yaml")
+    g.add_argument("--finger-material", help="finger material (default: the gripper template's)")
+    g.add_argument("--mu", type=_nonneg_float, help="override the friction coefficient of the material pair")
+    g.add_argument("--deflection", type=_positive_float, metavar="MM",
+                   help="mesh deflection in mm (default: 0.2%% of the part's diagonal)")
+    g = p.add_argument_group("grasp")
+    g.add_argument("--points", type=_positive_int, default=100, help="random sample points N (default 100)")
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument("--grasp", choices=("external", "internal", "auto"), default="auto",
+                   help="grasp type: external (jaws close on the part), internal (jaws open inside it), "
+                        "auto (best of both, default)")
+    g.add_argument("--cone-edges", type=_positive_int, default=8, help="friction cone edges m (default 8)")
+    g.add_argument("--torsion-model", choices=("winkler", "uniform", "hertz"), default="winkler",
+                   help="contact pressure model for the soft finger's torsion lever (default winkler)")
+    g.add_argument("--top", type=_positive_int, default=20, help="ranked sets to report (default 20)")
+    g.add_argument("--budget", type=_positive_int, default=20_000_000,
+                   help="largest number of grasp sets evaluated; more are sampled uniformly (default 2e7)")
+    g.add_argument("--kernel", choices=("fast", "brute"), default="fast",
+                   help="grasp kernel: fast (exact, pruned) or brute (one hull per set, as the seed)")
+    g.add_argument("--workers", type=int, default=0, help="processes for hulls (default: all cores)")
+    g.add_argument("--grasp-only", action="store_true", help="stop after ranking the grasps (no fingers)")
+    o = p.add_argument_group("output")
+    o.add_argument("--json", action="store_true", help="print report.json on stdout (no progress bars)")
+    o.add_argument("-q", "--quiet", action="store_true", help="print errors only")
+    o.add_argument("-v", "--verbose", action="store_true", help="log every step (and tracebacks of internal errors)")
+    p.add_argument("--list-grippers", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--version", action="version", version=f"gafd-cad {__version__}")
+    return p
+
+
+def _setup_logging(verbose: bool, quiet: bool) -> None:
+    level = logging.DEBUG if verbose else (logging.ERROR if quiet else logging.WARNING)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("gafd-cad: %(message)s"))
+    root = logging.getLogger("gafd_cad")
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+    root.propagate = False
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    verbose = "-v" in argv or "--verbose" in argv
+    try:
+        return _main(argv)
+    except GafdError as e:
+        print(f"gafd-cad: error: {e}", file=sys.stderr)
+        return int(e.exit_code)
+    except KeyboardInterrupt:
+        print("gafd-cad: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - the one place that turns bugs into exit code 1
+        if verbose:
+            import traceback
+
+            traceback.print_exc()
+        print(f"gafd-cad: internal error: {e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''} "
+              f"(a bug; please report it with the input files, --verbose shows the traceback)", file=sys.stderr)
+        return int(ExitCode.INTERNAL)
+
+
+def _main(argv: list[str]) -> int:
+    if argv[:1] == ["--list-grippers"]:
+        from .config import available_grippers
+
+        print("\n".join(available_grippers()))
+        return 0
+    if argv[:1] == ["rebuild"]:
+        from .rebuild import main as rebuild_main
+
+        return rebuild_main(argv[1:])
+    args = build_parser().parse_args(argv)
+    _setup_logging(args.verbose, args.quiet or args.json)
+    from . import pipeline
+
+    opts = pipeline.Options(
+        part=args.part, gripper=args.gripper, out=args.out, points=args.points, seed=args.seed, grasp=args.grasp,
+        finger_material=args.finger_material, part_material=args.part_material, mu=args.mu,
+        cone_edges=args.cone_edges, torsion_model=args.torsion_model, deflection_mm=args.deflection,
+        solid=args.solid, top_k=args.top, budget=args.budget, kernel=args.kernel,
+        workers=args.workers if args.workers > 0 else (os.cpu_count() or 1), force=args.force,
+        design=not args.grasp_only,
+    )
+    result = pipeline.run(opts)
+    if args.json:
+        print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
+    elif not args.quiet:
+        from .report import summary
+
+        print(summary(result.report))
+    return 0

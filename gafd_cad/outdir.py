@@ -1,0 +1,94 @@
+"""All-or-nothing output folders.
+
+Results are written into a temporary sibling folder and moved into place only when every
+file is complete, so a failed or interrupted run never leaves a half-written result that
+looks finished.  Paths are confined to the folder.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from .errors import OutputError
+
+#: a folder holding this file is an earlier gafd-cad result
+MARKER = "report.json"
+
+
+class OutputFolder:
+    """``with OutputFolder(out, force) as tmp: write into tmp``; committed on success."""
+
+    def __init__(self, target: Path, force: bool = False):
+        self.target = Path(target).resolve()
+        self.force = force
+        self.tmp: Path | None = None
+
+    def check(self) -> None:
+        """Refuse early (before any work) when the target cannot be written."""
+        t = self.target
+        if t.exists() and not t.is_dir():
+            raise OutputError(f"output path {t} is a file, not a folder; choose another -o")
+        if t.is_dir() and any(t.iterdir()):
+            if not (t / MARKER).exists():
+                raise OutputError(f"output folder {t} is not empty and holds no gafd-cad result; "
+                                  f"choose an empty or new folder with -o")
+            if not self.force:
+                raise OutputError(f"output folder {t} holds an earlier result; pass --force to replace it "
+                                  f"or choose another folder with -o")
+        parent = _existing_parent(t)
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot write to {parent} (permission denied); choose a writable folder with -o")
+
+    def __enter__(self) -> Path:
+        self.check()
+        parent = self.target.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
+        except OSError as e:
+            raise OutputError(f"cannot create the output folder in {parent} ({e.strerror}); "
+                              f"choose a writable folder with -o") from None
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        assert self.tmp is not None
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        try:
+            self._commit()
+        except OSError as e:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            raise OutputError(f"cannot move the result into {self.target} ({e.strerror})") from None
+        return False
+
+    def _commit(self) -> None:
+        t = self.target
+        os.chmod(self.tmp, 0o755)
+        if t.exists():
+            if any(t.iterdir()):
+                old = t.with_name(f".{t.name}.old-{os.getpid()}")
+                os.replace(t, old)
+                os.replace(self.tmp, t)
+                shutil.rmtree(old, ignore_errors=True)
+                return
+            t.rmdir()
+        os.replace(self.tmp, t)
+
+
+def _existing_parent(p: Path) -> Path:
+    p = p if p.exists() else p.parent
+    while not p.exists():
+        p = p.parent
+    return p
+
+
+def inside(folder: Path, name: str) -> Path:
+    """``folder / name`` after checking that the name cannot escape the folder."""
+    path = (folder / name).resolve()
+    if Path(folder).resolve() not in path.parents:
+        raise OutputError(f"refusing to write {name!r} outside the output folder")
+    return path

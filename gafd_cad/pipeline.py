@@ -1,0 +1,248 @@
+"""The one orchestrator: ``run(Options) -> Result``, used by the CLI, the FreeCAD macro (through
+the CLI) and the tests.  Follows the seed's Fig. 2: data arrangement (part and materials in
+parallel branches), grasp (synthesis, analysis), finger design (tips, bodies, clash check with
+retry), output.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import config, contact, report
+from .errors import GafdError, NoForceClosure, UsageError
+from .grasp import synthesis
+from .load import Part, load_part
+from .outdir import OutputFolder, inside
+from .sample import PointCloud, build_cloud, select_points, torque_length
+from .tolerances import TOL, Tolerances
+
+log = logging.getLogger(__name__)
+
+DEFAULT_PART_MATERIAL = "abs"
+#: the point cloud holds at least this many points, and this many per requested sample
+CLOUD_MIN_POINTS = 10000
+CLOUD_PER_SAMPLE = 4
+#: the largest --points accepted (the cloud then holds CLOUD_PER_SAMPLE times as many points)
+MAX_POINTS = 50000
+
+
+@dataclass(frozen=True)
+class Options:
+    part: Path
+    gripper: str | None = None
+    out: Path | None = None
+    points: int = 100
+    seed: int = 0
+    grasp: str = "auto"  # external | internal | auto
+    finger_material: str | None = None
+    part_material: str | None = None
+    mu: float | None = None
+    cone_edges: int = 8
+    torsion_model: str = "winkler"
+    deflection_mm: float | None = None
+    solid: int | None = None
+    top_k: int = 20
+    budget: int = synthesis.DEFAULT_BUDGET
+    kernel: str = "fast"
+    workers: int = 0
+    force: bool = False
+    design: bool = True
+    extra: dict = field(default_factory=dict)  # stage options added by later stages (design, report)
+
+    def out_dir(self) -> Path:
+        return Path(self.out) if self.out else Path("gafd_out") / Path(self.part).stem
+
+
+@dataclass
+class Arrangement:
+    """What the data-arrangement stage hands on."""
+
+    part: Part
+    gripper: config.Gripper
+    materials: config.Materials
+    finger_material: config.Material
+    part_material: config.Material
+    cloud: PointCloud
+    contact: contact.ContactModel
+    mass_g: float
+
+
+@dataclass
+class Result:
+    report: dict
+    out_dir: Path
+    arrangement: Arrangement | None = None
+    samples: np.ndarray | None = None
+    synthesis: synthesis.Synthesis | None = None
+    design: object | None = None
+
+
+ProgressFactory = Callable[[str, int], Callable[[int, int], None]]
+
+
+def _no_progress(label: str, total: int):
+    return None
+
+
+def arrange(opts: Options, tol: Tolerances = TOL) -> Arrangement:
+    """Data arrangement: gripper and materials (second branch of Fig. 2), then the part."""
+    gripper = config.load_gripper(opts.gripper)
+    materials = config.load_materials()
+    finger = materials.get(opts.finger_material or gripper.default_finger_material, "finger")
+    part_mat = materials.get(opts.part_material or DEFAULT_PART_MATERIAL, "part")
+    if opts.mu is None:
+        materials.friction_for(finger.name, part_mat.name)  # fail early on a missing pair
+    part = load_part(opts.part, solid=opts.solid, tol=tol)
+    probe = max(finger.patch_radius_mm, 1.0)
+    clearance = max(0.5 * finger.patch_radius_mm, 0.25)
+    size = max(CLOUD_MIN_POINTS, CLOUD_PER_SAMPLE * opts.points)
+    cloud = build_cloud(part, opts.deflection_mm, probe_radius_mm=probe, edge_clearance_mm=clearance, size=size,
+                        tol=tol)
+    L = torque_length(cloud, part.center_of_mass_mm)
+    cm = contact.choose(finger, part_mat, materials, L, mu=opts.mu, cone_edges=opts.cone_edges,
+                        torsion_model=opts.torsion_model)
+    mass_g = part.volume_mm3 * 1e-3 * part_mat.density_g_cm3
+    return Arrangement(part, gripper, materials, finger, part_mat, cloud, cm, mass_g)
+
+
+def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_progress) -> Result:
+    _check_options(opts)
+    t_start = time.perf_counter()
+    timings: dict[str, float] = {}
+    folder = OutputFolder(opts.out_dir(), force=opts.force)
+    folder.check()
+
+    t = time.perf_counter()
+    arr = arrange(opts, tol)
+    timings["sample"] = time.perf_counter() - t
+
+    rng = np.random.default_rng(opts.seed)
+    sample_idx = select_points(arr.cloud, opts.points, rng)
+    pts = arr.cloud.points[sample_idx]
+    inward = -arr.cloud.normals[sample_idx]
+    t = time.perf_counter()
+    syn = synthesis.synthesize(pts, inward, arr.part.center_of_mass_mm, arr.contact, top_k=opts.top_k,
+                               budget=opts.budget, rng=rng, grasp_filter=opts.grasp, kernel=opts.kernel,
+                               workers=opts.workers, tol=tol, progress=progress("grasp sets", 0))
+    timings["grasp"] = time.perf_counter() - t
+
+    rep = build_report(opts, arr, sample_idx, syn)
+    warnings = rep["warnings"]
+    if syn.sampled:
+        warnings.append(f"C({syn.points},{syn.k}) = {syn.sets_total} sets exceed the budget of {syn.budget}: "
+                        f"{syn.sets_considered} sets were sampled uniformly")
+    if not syn.ranked:
+        what = "" if opts.grasp == "auto" else f" {opts.grasp}"
+        raise NoForceClosure(
+            f"no{what} force-closure grasp among {syn.sets_considered} sets of {syn.points} points with "
+            f"{arr.contact.model.replace('_', ' ')} contacts (mu {arr.contact.mu:g}); "
+            + ("try --grasp auto, " if opts.grasp != "auto" else "")
+            + "more --points, or a finger material with more friction (--finger-material)")
+
+    result = Result(rep, folder.target, arr, sample_idx, syn)
+    design_hook = opts.extra.get("design_hook")
+    with folder as tmp:
+        if opts.design and design_hook is not None:
+            t = time.perf_counter()
+            design_hook(result, tmp, timings, progress)
+        t = time.perf_counter()
+        _write_grasp_outputs(tmp, arr, sample_idx, rep)
+        timings.setdefault("export", 0.0)
+        timings["export"] += time.perf_counter() - t
+        timings["total"] = time.perf_counter() - t_start
+        rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
+        report.write_json(inside(tmp, "report.json"), rep)
+    return result
+
+
+def _check_options(opts: Options) -> None:
+    if opts.points < 2:
+        raise UsageError(f"--points must be at least 2, got {opts.points}")
+    if opts.points > MAX_POINTS:
+        raise UsageError(f"--points {opts.points} is more than the {MAX_POINTS} gafd-cad samples; use fewer points")
+    if opts.grasp not in ("auto", "external", "internal"):
+        raise UsageError(f"--grasp must be external, internal or auto, got {opts.grasp!r}")
+    if opts.top_k < 1:
+        raise UsageError("--top must be at least 1")
+    if opts.budget < 1:
+        raise UsageError("--budget must be at least 1")
+
+
+def build_report(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: synthesis.Synthesis) -> dict:
+    part, cloud, cm = arr.part, arr.cloud, arr.contact
+    grasps = []
+    for r in syn.ranked:
+        contacts = []
+        for s in r.samples:
+            pid = int(sample_idx[s])
+            contacts.append({"point_id": pid + 1, "face_id": int(cloud.face_ids[pid]),
+                             "position_mm": cloud.points[pid].tolist(), "normal": cloud.normals[pid].tolist()})
+        grasps.append({"id": f"GS-{r.set_id}", "set_id": r.set_id, "rank": r.rank, "epsilon": r.epsilon,
+                       "type": r.type, "contacts": contacts})
+    g = arr.gripper
+    return {
+        "schema_version": report.SCHEMA_VERSION,
+        "tool": "gafd-cad",
+        "versions": report.versions(),
+        "output": str(opts.out_dir().resolve()),
+        "part": {
+            "file": str(part.file),
+            "solid": part.solid_index,
+            "solids_in_file": part.solid_count,
+            "length_units": part.length_units[0].lower() if part.length_units else "unknown",
+            "converted_from": part.converted_from,
+            "volume_mm3": part.volume_mm3,
+            "area_mm2": part.area_mm2,
+            "material": arr.part_material.name,
+            "density_g_cm3": arr.part_material.density_g_cm3,
+            "mass_g": arr.mass_g,
+            "bbox_mm": {"min": part.bbox_mm[0].tolist(), "max": part.bbox_mm[1].tolist(),
+                        "size": part.size_mm.tolist()},
+            "center_of_mass_mm": part.center_of_mass_mm.tolist(),
+            "faces": len(part.faces),
+            "reachable_faces": len(part.reachable_face_ids),
+            "healing": list(part.healing),
+        },
+        "gripper": {
+            "name": g.name, "file": g.file, "stroke_per_jaw_mm": g.stroke_per_jaw_mm,
+            "grip_force_n": [g.grip_force_min_n, g.grip_force_max_n], "max_payload_kg": g.max_payload_kg,
+            "max_finger_length_mm": g.max_finger_length_mm, "unverified": list(g.unverified),
+        },
+        "contact": {
+            "model": cm.model, "mu": cm.mu, "mu_source": cm.mu_source, "min_contacts": cm.min_contacts,
+            "cone_edges": cm.cone_edges, "torque_length_mm": cm.torque_length_mm,
+            "torsion_lever_mm": cm.torsion_lever_mm, "torsion_model": cm.torsion_model,
+            "patch_radius_mm": cm.patch_radius_mm, "finger_material": cm.finger_material,
+            "part_material": cm.part_material, "wrench_space": "L1",
+            "wrenches_per_contact": cm.wrenches_per_contact,
+        },
+        "cloud": {"points": len(cloud), "candidates": int(np.count_nonzero(cloud.candidate)),
+                  "mesh_nodes": len(cloud.mesh_nodes), "mesh_triangles": len(cloud.mesh_triangles),
+                  "deflection_mm": cloud.deflection_mm, "probe_radius_mm": cloud.probe_radius_mm,
+                  "edge_clearance_mm": cloud.edge_clearance_mm},
+        "synthesis": {
+            "points": syn.points, "seed": opts.seed, "k": syn.k, "sets": syn.sets_considered,
+            "sets_total": syn.sets_total, "sampled": syn.sampled, "budget": syn.budget,
+            "force_closure_sets": syn.force_closure_sets, "force_closure_by_type": syn.force_closure_by_type,
+            "grasp_filter": syn.grasp_filter, "kernel": syn.kernel, "hulls": syn.hulls,
+            **({"kernel_stats": syn.stats} if syn.stats else {}),
+        },
+        "grasps": grasps,
+        "warnings": [],
+    }
+
+
+def _write_grasp_outputs(tmp: Path, arr: Arrangement, sample_idx: np.ndarray, rep: dict) -> None:
+    c = arr.cloud
+    report.write_samples(inside(tmp, "samples.csv"), sample_idx + 1, c.face_ids[sample_idx], c.points[sample_idx],
+                         c.normals[sample_idx])
+    report.write_grasps(inside(tmp, "grasps.csv"), rep["grasps"], arr.contact.min_contacts)
+
+
+__all__ = ["Options", "Result", "arrange", "run", "replace", "GafdError"]

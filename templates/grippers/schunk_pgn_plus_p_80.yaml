@@ -1,0 +1,41 @@
+# SCHUNK PGN-plus-P 80-1, the classic pneumatic universal parallel gripper.
+# From a report citing the SCHUNK datasheet (../shared/reference/grippers.md): 8 mm stroke
+# per jaw, 550 N closing / 610 N opening force, mass 0.51 kg; recommended workpiece mass
+# 2.8 kg by SCHUNK's rule m = F mu / (2 g) with mu = 0.1.
+# UNVERIFIED: the base-jaw interface (2 tapped holes + 2 centring sleeves; sizes here are
+# placeholders), the boxes, the jaw positions and the maximum finger length.
+schema_version: 1
+name: SCHUNK PGN-plus-P 80-1
+vendor: SCHUNK
+model: PGN-plus-P 80-1
+source: report citing the SCHUNK PGN-plus-P datasheet (stroke, force, mass)
+unverified:
+  - finger_interface
+  - jaw.face_size_mm
+  - jaw.body_size_mm
+  - jaw.face_z_mm
+  - jaw.position_closed_mm
+  - housing
+  - max_finger_length_mm
+stroke_per_jaw_mm: 8.0
+grip_force_n: {min: 100, max: 550, opening_max: 610}
+max_payload_kg: 2.8
+mass_kg: 0.51
+max_finger_length_mm: 100       # unverified
+closing_axis: [1, 0, 0]
+approach_axis: [0, 0, 1]
+jaw:
+  mount: approach               # fingers bolt onto the base jaws' top faces
+  face_size_mm: [20, 32]        # unverified
+  body_size_mm: [20, 32, 10]    # unverified
+  face_z_mm: 58                 # unverified
+  position_closed_mm: 12.0      # unverified
+  position_open_mm: 20.0
+finger_interface:               # unverified: 2 tapped holes + 2 centring sleeves
+  screws: {count: 2, size: M4, diameter_mm: 4.5, counterbore_diameter_mm: 8.0, counterbore_depth_mm: 4.5, spacing_mm: 12, along: across}
+  dowels: {count: 2, size: 4H7 centring sleeve, diameter_mm: 4.0, spacing_mm: 24, along: across}
+  plate_thickness_mm: 8
+housing:                        # unverified
+  size_mm: [80, 40, 48]
+  center_mm: [0, 0, 24]
+default_finger_material: aluminium

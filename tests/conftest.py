@@ -1,0 +1,46 @@
+"""Shared fixtures: paths, the shared corpus (skipped when absent), and CLI runs on the
+shipped parts that several test modules read."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PARTS = ROOT / "parts"
+CORPUS = Path(os.environ.get("GAFD_CORPUS", ROOT.parent / "shared" / "corpus"))
+
+
+def corpus_files() -> list[Path]:
+    if not CORPUS.is_dir():
+        return []
+    return sorted(p for p in CORPUS.iterdir() if p.suffix.lower() in (".step", ".stp"))
+
+
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run ``python -m gafd_cad`` as a user would (a separate process)."""
+    return subprocess.run([sys.executable, "-m", "gafd_cad", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture(scope="session")
+def ball_run(tmp_path_factory):
+    """``gafd-cad parts/ping_pong_ball.step`` with the default gripper (the README's main job)."""
+    out = tmp_path_factory.mktemp("ball") / "out"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out)
+    assert r.returncode == 0, r.stderr
+    return out, json.loads((out / "report.json").read_text()), r
+
+
+@pytest.fixture(scope="session")
+def cap_run(tmp_path_factory):
+    """``gafd-cad parts/emergency_lamp_cap.step --grasp internal``."""
+    out = tmp_path_factory.mktemp("cap") / "out"
+    r = run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", out)
+    assert r.returncode == 0, r.stderr
+    return out, json.loads((out / "report.json").read_text()), r

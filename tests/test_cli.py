@@ -1,0 +1,136 @@
+"""The command line as a user runs it (a subprocess): exit codes, one-line errors, no
+traceback, nothing written on failure, and the files of a good run."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+import yaml
+
+from conftest import PARTS, ROOT, run_cli
+
+BALL = PARTS / "ping_pong_ball.step"
+
+
+def bad_inputs(tmp):
+    """(name, args, exit code, message regex) for inputs a user gets wrong."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    (tmp / "empty.step").write_bytes(b"")
+    (tmp / "notes.step").write_text("these are my notes, not a STEP file\n")
+    ball = BALL.read_text()
+    (tmp / "truncated.step").write_text(ball[: len(ball) // 2])
+    (tmp / "random.step").write_bytes(os.urandom(5000))
+    (tmp / "header_only.step").write_text(
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('x','',(''),(''),'','','');\n"
+        "FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\nENDSEC;\nEND-ISO-10303-21;\n")
+    (tmp / "adir.step").mkdir(exist_ok=True)
+    g = yaml.safe_load((ROOT / "templates" / "grippers" / "robotiq_2f85.yaml").read_text())
+    (tmp / "syntax.yaml").write_text("name: [unclosed\n")
+    (tmp / "empty.yaml").write_text("")
+    (tmp / "list.yaml").write_text("- a\n- b\n")
+    g2 = dict(g, strok_per_jaw_mm=3)
+    (tmp / "misspelt.yaml").write_text(yaml.safe_dump(g2))
+    g3 = dict(g, stroke_per_jaw_mm=-1)
+    (tmp / "negative.yaml").write_text(yaml.safe_dump(g3))
+    (tmp / "unsafe.yaml").write_text("name: !!python/object/apply:os.system ['touch pwned']\n")
+    return [
+        ("missing part", [tmp / "nope.step"], 3, r"does not exist"),
+        ("a directory", [tmp / "adir.step"], 3, r"is a folder"),
+        ("empty file", [tmp / "empty.step"], 3, r"is empty"),
+        ("text", [tmp / "notes.step"], 3, r"not a STEP file"),
+        ("truncated", [tmp / "truncated.step"], 3, r"truncated"),
+        ("random bytes", [tmp / "random.step"], 3, r"not a STEP file"),
+        ("no entities", [tmp / "header_only.step"], 3, r"no shape entities|not a readable STEP"),
+        ("gripper syntax", [BALL, tmp / "syntax.yaml"], 5, r"YAML syntax error"),
+        ("gripper empty", [BALL, tmp / "empty.yaml"], 5, r"is empty"),
+        ("gripper list", [BALL, tmp / "list.yaml"], 5, r"must be a YAML mapping"),
+        ("gripper misspelt", [BALL, tmp / "misspelt.yaml"], 5, r"did you mean 'stroke_per_jaw_mm'"),
+        ("gripper negative", [BALL, tmp / "negative.yaml"], 5, r"expected a number > 0"),
+        ("gripper unsafe", [BALL, tmp / "unsafe.yaml"], 5, r"unsafe or unknown YAML tag"),
+        ("gripper name", [BALL, "robotiq_2f58"], 5, r"did you mean 'robotiq_2f85'"),
+        ("gripper missing file", [BALL, tmp / "nope.yaml"], 5, r"does not exist"),
+        ("finger material", [BALL, "--finger-material", "unobtainium"], 5, r"unknown finger material"),
+        ("part material", [BALL, "--part-material", "cheese"], 5, r"unknown part material"),
+        ("bad option value", [BALL, "--points", "many"], 2, r"expected a whole number"),
+        ("unknown option", [BALL, "--colour", "red"], 2, r"unrecognized arguments"),
+        ("grasp type", [BALL, "--grasp", "sideways"], 2, r"invalid choice"),
+        ("too many points", [BALL, "--points", "999999"], 2, r"more than the 50000"),
+        ("solid out of range", [BALL, "--solid", "3"], 4, r"out of range"),
+        ("no internal grasp on a ball", [BALL, "--grasp", "internal", "--grasp-only"], 6,
+         r"no internal force-closure grasp"),
+        ("frictionless two jaws", [PARTS / "cube_20.step", "--mu", "0", "--points", "12"], 6, r"force-closure"),
+    ]
+
+
+CASES = bad_inputs(ROOT / ".pytest_cache" / "bad_inputs_probe")
+
+
+@pytest.mark.parametrize("name,args,code,message", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_one_line_and_exit_code(tmp_path, name, args, code, message):
+    cases = {c[0]: c for c in bad_inputs(tmp_path / "in")}
+    _, args, code, message = cases[name]
+    out = tmp_path / "out"
+    r = run_cli(*args, "-o", out, cwd=tmp_path)
+    assert r.returncode == code, (r.returncode, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr
+    import re
+
+    assert re.search(message, lines[0]), lines[0]
+    assert "Traceback" not in r.stderr and r.stdout == ""
+    assert not out.exists() or not any(out.iterdir()), "a failed run must leave nothing in the output folder"
+    assert not list(tmp_path.glob(".out.partial-*")), "the temporary folder must be removed"
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_output_folder_with_an_earlier_result_needs_force(tmp_path, ball_run):
+    out = tmp_path / "again"
+    shutil.copytree(ball_run[0], out)
+    before = (out / "report.json").read_text()
+    r = run_cli(BALL, "-o", out, "--grasp-only")
+    assert r.returncode == 9 and "--force" in r.stderr
+    assert (out / "report.json").read_text() == before
+    r = run_cli(BALL, "-o", out, "--grasp-only", "--force", "--seed", "3")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "report.json").read_text())["synthesis"]["seed"] == 3
+
+
+def test_unwritable_output_folder(tmp_path):
+    if os.geteuid() == 0:
+        target = "/proc/gafd-cad-out"  # even root cannot create folders in /proc
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        target = ro / "out"
+    r = run_cli(BALL, "-o", target, "--grasp-only")
+    assert r.returncode == 9, r.stderr
+    assert "writable" in r.stderr or "cannot" in r.stderr
+
+
+def test_json_mode_prints_the_report(tmp_path):
+    out = tmp_path / "j"
+    r = run_cli(BALL, "-o", out, "--json", "--grasp-only", "--points", "30")
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert data == json.loads((out / "report.json").read_text())
+    assert r.stderr == ""
+
+
+def test_help_and_version():
+    r = run_cli("--help")
+    assert r.returncode == 0 and "exit codes" in r.stdout and "--grasp" in r.stdout
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.startswith("gafd-cad ")
+
+
+def test_python_m_and_console_script_agree(tmp_path):
+    exe = shutil.which("gafd-cad", path=os.path.dirname(os.sys.executable))
+    assert exe, "the gafd-cad console script is installed next to python"
+    import subprocess
+
+    r = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == run_cli("--version").stdout.strip()

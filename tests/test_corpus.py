@@ -1,0 +1,34 @@
+"""Every real STEP file of ../shared/corpus (17 files from CATIA, NX, SolidWorks, Pro/E,
+Onshape and OCC exporters) ends with ranked grasps, or one line of reason and a documented
+exit code.  Skips when the corpus folder is absent (a user's clone has no ../shared)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from conftest import CORPUS, corpus_files, run_cli
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not corpus_files(), reason=f"no STEP corpus at {CORPUS} (set GAFD_CORPUS)")]
+
+DOCUMENTED = {0, 2, 3, 4, 5, 6, 7, 8, 9, 10}
+
+
+@pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
+def test_corpus_file_gives_ranked_grasps(path, tmp_path):
+    out = tmp_path / "out"
+    r = run_cli(path, "-o", out, "--grasp-only")
+    assert "Traceback" not in r.stderr
+    assert r.returncode in DOCUMENTED, r.stderr
+    if r.returncode != 0:
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert not out.exists()
+        return
+    rows = list(csv.DictReader((out / "grasps.csv").open()))
+    rep = json.loads((out / "report.json").read_text())
+    assert len(rows) == len(rep["grasps"]) >= 1
+    eps = [float(x["epsilon"]) for x in rows]
+    assert eps == sorted(eps, reverse=True) and eps[-1] > 0
