@@ -57,6 +57,19 @@ def _nonneg_float(text: str) -> float:
     return v
 
 
+def _floats(count: int):
+    def parse(text: str) -> tuple:
+        try:
+            vals = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {count} numbers separated by a comma, got {text!r}") from None
+        if len(vals) != count or any(v <= 0 for v in vals):
+            raise argparse.ArgumentTypeError(f"expected {count} positive numbers separated by a comma, got {text!r}")
+        return vals
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="gafd-cad",
@@ -93,6 +106,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help="grasp kernel: fast (exact, pruned) or brute (one hull per set, as the seed)")
     g.add_argument("--workers", type=int, default=0, help="processes for hulls (default: all cores)")
     g.add_argument("--grasp-only", action="store_true", help="stop after ranking the grasps (no fingers)")
+    d = p.add_argument_group("finger design")
+    d.add_argument("--approach", default="+z",
+                   help="the side the gripper comes from: +z (default, from above), -x ... or nx,ny,nz")
+    d.add_argument("--table-height", type=float, metavar="MM",
+                   help="the table plane's position along the approach axis (default: the part's lowest point)")
+    d.add_argument("--max-attempts", type=_positive_int, default=20, help="grasp sets tried before giving up (20)")
+    d.add_argument("--tip-size", type=_floats(2), metavar="W,H",
+                   help="fingertip width (across the closing axis) and height (along the approach), mm")
+    d.add_argument("--tip-depth", type=_positive_float, metavar="MM",
+                   help="how far the tip block reaches past the contact into the part's contour (mm)")
+    d.add_argument("--clearance", type=_nonneg_float, default=0.0, metavar="MM",
+                   help="offset of the tip's imprint from the part (default 0: the exact contour)")
+    d.add_argument("--position-error", type=_nonneg_float, default=1.0, metavar="MM",
+                   help="lead-in chamfers let the part self-centre within this error (default 1 mm)")
+    d.add_argument("--section", type=_floats(2), metavar="T,W", help="finger body section thickness, width (mm)")
+    d.add_argument("--gap", type=_positive_float, default=1.0, metavar="MM",
+                   help="free space kept around the fingers (default 1 mm)")
+    d.add_argument("--obstacle", type=Path, action="append", default=[], metavar="STEP",
+                   help="a fixture or neighbouring part (STEP, in the part's frame) the gripper must not touch; "
+                        "repeat for several")
+    d.add_argument("--safety-factor", type=_positive_float, default=2.0, help="payload safety factor S (default 2)")
+    d.add_argument("--acceleration", type=_nonneg_float, default=0.0, metavar="M_S2",
+                   help="robot acceleration for the payload check (m/s2, default 0)")
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print report.json on stdout (no progress bars)")
     o.add_argument("-q", "--quiet", action="store_true", help="print errors only")
@@ -153,7 +189,12 @@ def _main(argv: list[str]) -> int:
         cone_edges=args.cone_edges, torsion_model=args.torsion_model, deflection_mm=args.deflection,
         solid=args.solid, top_k=args.top, budget=args.budget, kernel=args.kernel,
         workers=args.workers if args.workers > 0 else (os.cpu_count() or 1), force=args.force,
-        design=not args.grasp_only,
+        design=not args.grasp_only, approach=args.approach, table_height_mm=args.table_height,
+        max_attempts=args.max_attempts, tip_width_mm=args.tip_size[0] if args.tip_size else None,
+        tip_height_mm=args.tip_size[1] if args.tip_size else None, tip_depth_mm=args.tip_depth,
+        clearance_mm=args.clearance, position_error_mm=args.position_error, section_mm=args.section,
+        gap_mm=args.gap, safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration,
+        obstacles=tuple(args.obstacle),
     )
     result = pipeline.run(opts)
     if args.json:

@@ -21,6 +21,8 @@ import yaml
 from .errors import ConfigError
 
 DEFAULT_GRIPPER = "robotiq_2f85"
+#: least material between two holes of the finger interface (mm)
+MIN_WEB_MM = 1.0
 
 
 def templates_dir() -> Path:
@@ -428,6 +430,6 @@ def _check_holes_fit(path: Path, jaw: Jaw, screws: HolePattern, dowels: HolePatt
             names.append(label)
     for i in range(len(centres)):
         for j in range(i + 1, len(centres)):
-            if np.linalg.norm(centres[i] - centres[j]) < radii[i] + radii[j]:
-                raise ConfigError(f"{path}: finger_interface: {names[i]} and {names[j]} holes overlap; "
-                                  f"check their spacing_mm")
+            if np.linalg.norm(centres[i] - centres[j]) < radii[i] + radii[j] + MIN_WEB_MM:
+                raise ConfigError(f"{path}: finger_interface: {names[i]} and {names[j]} holes overlap or leave less "
+                                  f"than {MIN_WEB_MM:g} mm of material between them; check their spacing_mm")

@@ -21,9 +21,10 @@ MARKER = "report.json"
 class OutputFolder:
     """``with OutputFolder(out, force) as tmp: write into tmp``; committed on success."""
 
-    def __init__(self, target: Path, force: bool = False):
+    def __init__(self, target: Path, force: bool = False, marker: str = MARKER):
         self.target = Path(target).resolve()
         self.force = force
+        self.marker = marker
         self.tmp: Path | None = None
 
     def check(self) -> None:
@@ -32,7 +33,7 @@ class OutputFolder:
         if t.exists() and not t.is_dir():
             raise OutputError(f"output path {t} is a file, not a folder; choose another -o")
         if t.is_dir() and any(t.iterdir()):
-            if not (t / MARKER).exists():
+            if not (t / self.marker).exists():
                 raise OutputError(f"output folder {t} is not empty and holds no gafd-cad result; "
                                   f"choose an empty or new folder with -o")
             if not self.force:

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from . import config, contact, report
-from .errors import GafdError, NoForceClosure, UsageError
+from .errors import GafdError, InputError, NoForceClosure, PayloadError, UsageError
 from .grasp import synthesis
 from .load import Part, load_part
 from .outdir import OutputFolder, inside
@@ -28,6 +28,8 @@ DEFAULT_PART_MATERIAL = "abs"
 #: the point cloud holds at least this many points, and this many per requested sample
 CLOUD_MIN_POINTS = 10000
 CLOUD_PER_SAMPLE = 4
+#: contacts on surfaces facing away from the approach by more than this are not offered to the design
+UNDERCUT_DEG = 20.0
 #: the largest --points accepted (the cloud then holds CLOUD_PER_SAMPLE times as many points)
 MAX_POINTS = 50000
 
@@ -53,7 +55,19 @@ class Options:
     workers: int = 0
     force: bool = False
     design: bool = True
-    extra: dict = field(default_factory=dict)  # stage options added by later stages (design, report)
+    approach: str = "+z"  # the side the gripper comes from
+    table_height_mm: float | None = None  # along the approach axis; default: the part's lowest point
+    max_attempts: int = 20
+    tip_width_mm: float | None = None
+    tip_height_mm: float | None = None
+    tip_depth_mm: float | None = None
+    clearance_mm: float = 0.0
+    position_error_mm: float = 1.0
+    section_mm: tuple[float, float] | None = None
+    gap_mm: float = 1.0
+    safety_factor: float = 2.0
+    acceleration_m_s2: float = 0.0
+    obstacles: tuple = ()  # STEP files of fixtures or neighbouring parts, in the part's frame
 
     def out_dir(self) -> Path:
         return Path(self.out) if self.out else Path("gafd_out") / Path(self.part).stem
@@ -100,7 +114,8 @@ def arrange(opts: Options, tol: Tolerances = TOL) -> Arrangement:
         materials.friction_for(finger.name, part_mat.name)  # fail early on a missing pair
     part = load_part(opts.part, solid=opts.solid, tol=tol)
     probe = max(finger.patch_radius_mm, 1.0)
-    clearance = max(0.5 * finger.patch_radius_mm, 0.25)
+    # contacts keep half the patch radius from sharp edges, less on thin parts (a 3 mm nut's rim)
+    clearance = max(0.25, min(0.5 * finger.patch_radius_mm, 0.1 * float(np.min(part.size_mm))))
     size = max(CLOUD_MIN_POINTS, CLOUD_PER_SAMPLE * opts.points)
     cloud = build_cloud(part, opts.deflection_mm, probe_radius_mm=probe, edge_clearance_mm=clearance, size=size,
                         tol=tol)
@@ -146,19 +161,144 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_pr
             + "more --points, or a finger material with more friction (--finger-material)")
 
     result = Result(rep, folder.target, arr, sample_idx, syn)
-    design_hook = opts.extra.get("design_hook")
+    if opts.design:
+        t = time.perf_counter()
+        result.design = _design_stage(opts, arr, pts, inward, sample_idx, tol, progress)
+        timings["design"] = time.perf_counter() - t
     with folder as tmp:
-        if opts.design and design_hook is not None:
-            t = time.perf_counter()
-            design_hook(result, tmp, timings, progress)
         t = time.perf_counter()
         _write_grasp_outputs(tmp, arr, sample_idx, rep)
-        timings.setdefault("export", 0.0)
-        timings["export"] += time.perf_counter() - t
+        if result.design is not None:
+            _write_design_outputs(tmp, opts, arr, result.design, rep)
+        timings["export"] = time.perf_counter() - t
         timings["total"] = time.perf_counter() - t_start
         rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
         report.write_json(inside(tmp, "report.json"), rep)
     return result
+
+
+def _design_stage(opts: Options, arr: Arrangement, pts, inward, sample_idx, tol: Tolerances, progress):
+    """Finger design (seed 3.3): the feasible ranking, the design loop, the payload check."""
+    from . import design, layout, payload, pose
+
+    cm = arr.contact
+    if cm.min_contacts > 3:
+        raise NoForceClosure(f"{cm.model.replace('_', ' ')} contacts need {cm.min_contacts} contacts for force closure; "
+                             f"a two-jaw gripper's fingertips give 2 or 3: choose a finger material with friction "
+                             f"(--finger-material) or a --mu above 0")
+    if arr.mass_g / 1000.0 > arr.gripper.max_payload_kg:
+        raise PayloadError(f"the part weighs {arr.mass_g / 1000:.3g} kg, more than the {arr.gripper.max_payload_kg:g} kg "
+                           f"payload of the {arr.gripper.name}; choose a larger gripper")
+    try:
+        approach = pose.parse_direction(opts.approach)
+    except ValueError as e:
+        raise UsageError(f"--approach: {e}") from None
+    setup = pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm)
+    limit = np.sin(np.radians(tol.approach_perp_deg))
+
+    def reachable(combos: np.ndarray) -> np.ndarray:
+        """The closing axis (two contacts: their line; three: lone contact to the pair's middle,
+        for some split) lies within the tolerance of the plane normal to the approach."""
+        P = pts[combos]
+        if combos.shape[1] == 2:
+            axes = [P[:, 1] - P[:, 0]]
+        else:
+            axes = [P[:, k] - 0.5 * (P[:, (k + 1) % 3] + P[:, (k + 2) % 3]) for k in range(3)]
+        ok = np.zeros(len(combos), dtype=bool)
+        for d in axes:
+            ok |= np.abs(d @ setup.approach_from) <= limit * np.linalg.norm(d, axis=1) + 1e-12
+        # a fingertip coming from the approach side cannot reach far under the part: no contact on
+        # a surface facing away from the approach by more than UNDERCUT_DEG
+        ok &= np.all(inward[combos] @ setup.approach_from <= np.sin(np.radians(UNDERCUT_DEG)), axis=1)
+        return ok
+
+    ranked = synthesis.synthesize(pts, inward, arr.part.center_of_mass_mm, cm, top_k=opts.max_attempts,
+                                  budget=opts.budget, rng=np.random.default_rng(opts.seed), grasp_filter=opts.grasp,
+                                  kernel=opts.kernel, workers=opts.workers, tol=tol, mask=reachable)
+    candidates = _grasp_entries(arr, sample_idx, ranked)
+    if not candidates:
+        raise NoForceClosure(f"no force-closure grasp has its closing axis within {tol.approach_perp_deg:g} deg of the "
+                             f"plane normal to the approach {opts.approach}; try another --approach or more --points")
+    dopts = layout.DesignOptions(tip_width_mm=opts.tip_width_mm, tip_height_mm=opts.tip_height_mm,
+                                 tip_depth_mm=opts.tip_depth_mm, clearance_mm=opts.clearance_mm,
+                                 position_error_mm=opts.position_error_mm, section_mm=opts.section_mm,
+                                 gap_mm=opts.gap_mm)
+    obstacles = _load_obstacles(opts.obstacles, tol)
+    d = design.design(arr, candidates, setup, dopts, opts.max_attempts, tol, progress=progress("design attempts", 0),
+                      obstacles=obstacles)
+    pl = payload.check(arr.mass_g, cm.mu, len(d.grasp["contacts"]), arr.gripper, d.grasp["type"],
+                       opts.safety_factor, opts.acceleration_m_s2)
+    if not pl.ok:
+        raise PayloadError(f"the {arr.gripper.name} cannot hold the part: {pl.reason}; choose a stronger gripper, a "
+                           f"finger material with more friction or a lower --safety-factor")
+    d.payload = pl
+    d.candidates = ranked
+    d.options = dopts
+    return d
+
+
+def _load_obstacles(paths, tol: Tolerances) -> list:
+    """Every solid of every ``--obstacle`` STEP file, named obstacle_1, obstacle_2 ..."""
+    out = []
+    for path in paths:
+        from .load import check_step_file
+        from .occ import step, topo
+
+        check_step_file(Path(path))
+        try:
+            shape = step.read_step(Path(path)).shape
+        except Exception as e:  # noqa: BLE001 - OCCT raises several types on broken files
+            raise InputError(f"obstacle file {path}: {e}; export it again as STEP") from None
+        solids = topo.subshapes(shape, "solid")
+        if not solids:
+            raise InputError(f"obstacle file {path} holds no solid; export the obstacle as a solid")
+        out += solids
+    return [(f"obstacle_{i + 1}", s) for i, s in enumerate(out)]
+
+
+def _write_design_outputs(tmp: Path, opts: Options, arr: Arrangement, d, rep: dict) -> None:
+    from dataclasses import asdict
+
+    from . import export
+
+    fingers = export.write_fingers(tmp, d, arr.gripper, arr.finger_material.density_g_cm3, d.grasp["id"])
+    export.write_assembly(tmp, d, arr)
+    doc = export.params_document(d, arr, asdict(d.options))
+    export.write_params(tmp, doc)
+    cdoc = export.clash_document(d, d.attempts)
+    export.write_clash(tmp, cdoc)
+    rep["design"] = {
+        "grasp_id": d.grasp["id"], "attempts": len(d.attempts), "grasp_type": d.grasp["type"],
+        "epsilon": d.grasp["epsilon"], "fingers": fingers,
+        "finger_material": arr.finger_material.name,
+        "jaw_grasp_mm": d.layout["jaw_grasp_mm"], "jaw_approach_mm": d.layout["jaw_approach_mm"],
+        "standoff_mm": d.layout["standoff_mm"], "approach_from": d.setup.approach_from.tolist(),
+        "table_height_mm": d.setup.table_height_mm,
+        "tip_mm": dict(zip(("width", "height", "depth_in"), d.layout["tip"])),
+        "section_mm": dict(zip(("thickness", "width"), d.layout["section"])),
+        "candidates": {"ranked": len(d.candidates.ranked), "force_closure_sets": d.candidates.force_closure_sets},
+        "files": ["finger_1.step", "finger_2.step", "assembly.step", "finger_1.stl", "finger_2.stl", "params.yaml",
+                  "clash_report.json", "clash_report.md"],
+    }
+    rep["clash"] = {"verdict": cdoc["verdict"], "pairs": len(cdoc["pairs"]), "poses": cdoc["motion"]["poses"],
+                    "step_mm": cdoc["motion"]["step_mm"],
+                    "min_distance_mm": {f"{p['a']}/{p['b']}": p["min_distance_mm"] for p in cdoc["pairs"]},
+                    "max_interference_mm3": max(p["max_interference_mm3"] for p in cdoc["pairs"])}
+    rep["payload"] = d.payload.to_dict()
+
+
+def _grasp_entries(arr: Arrangement, sample_idx: np.ndarray, syn) -> list[dict]:
+    cloud = arr.cloud
+    out = []
+    for r in syn.ranked:
+        contacts = []
+        for s in r.samples:
+            pid = int(sample_idx[s])
+            contacts.append({"point_id": pid + 1, "face_id": int(cloud.face_ids[pid]),
+                             "position_mm": cloud.points[pid].tolist(), "normal": cloud.normals[pid].tolist()})
+        out.append({"id": f"GS-{r.set_id}", "set_id": r.set_id, "rank": r.rank, "epsilon": r.epsilon,
+                    "type": r.type, "contacts": contacts})
+    return out
 
 
 def _check_options(opts: Options) -> None:
@@ -176,15 +316,7 @@ def _check_options(opts: Options) -> None:
 
 def build_report(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: synthesis.Synthesis) -> dict:
     part, cloud, cm = arr.part, arr.cloud, arr.contact
-    grasps = []
-    for r in syn.ranked:
-        contacts = []
-        for s in r.samples:
-            pid = int(sample_idx[s])
-            contacts.append({"point_id": pid + 1, "face_id": int(cloud.face_ids[pid]),
-                             "position_mm": cloud.points[pid].tolist(), "normal": cloud.normals[pid].tolist()})
-        grasps.append({"id": f"GS-{r.set_id}", "set_id": r.set_id, "rank": r.rank, "epsilon": r.epsilon,
-                       "type": r.type, "contacts": contacts})
+    grasps = _grasp_entries(arr, sample_idx, syn)
     g = arr.gripper
     return {
         "schema_version": report.SCHEMA_VERSION,

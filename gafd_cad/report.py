@@ -101,7 +101,7 @@ def summary(report: dict) -> str:
                      + ", ".join(f"{f['file']} {f['mass_g']:.1f} g, {f['length_mm']:.1f} mm" for f in d["fingers"]))
     if report.get("payload"):
         pl = report["payload"]
-        lines.append(f"payload   needs {pl['required_force_n']:.1f} N of {pl['gripper_force_n']:.0f} N "
+        lines.append(f"payload   needs {pl['required_force_n']:.3g} N of {pl['gripper_force_n']:.0f} N "
                      f"({'ok' if pl['ok'] else 'NOT ENOUGH'})")
     for w in report.get("warnings", []):
         lines.append(f"warning   {w}")

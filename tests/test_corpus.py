@@ -1,6 +1,7 @@
 """Every real STEP file of ../shared/corpus (17 files from CATIA, NX, SolidWorks, Pro/E,
-Onshape and OCC exporters) ends with ranked grasps, or one line of reason and a documented
-exit code.  Skips when the corpus folder is absent (a user's clone has no ../shared)."""
+Onshape and OCC exporters) ends with fingers, or one line of reason and a documented exit
+code; never a traceback.  Skips when the corpus folder is absent (a user's clone has no
+../shared)."""
 
 from __future__ import annotations
 
@@ -18,9 +19,12 @@ DOCUMENTED = {0, 2, 3, 4, 5, 6, 7, 8, 9, 10}
 
 
 @pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
-def test_corpus_file_gives_ranked_grasps(path, tmp_path):
+def test_corpus_file_gives_fingers_or_one_line_of_reason(path, tmp_path):
+    from gafd_cad.export import stl_is_watertight
+    from gafd_cad.occ import build, step, topo
+
     out = tmp_path / "out"
-    r = run_cli(path, "-o", out, "--grasp-only")
+    r = run_cli(path, "-o", out)
     assert "Traceback" not in r.stderr
     assert r.returncode in DOCUMENTED, r.stderr
     if r.returncode != 0:
@@ -32,3 +36,10 @@ def test_corpus_file_gives_ranked_grasps(path, tmp_path):
     assert len(rows) == len(rep["grasps"]) >= 1
     eps = [float(x["epsilon"]) for x in rows]
     assert eps == sorted(eps, reverse=True) and eps[-1] > 0
+    assert rep["clash"]["verdict"] == "clear"
+    parts = dict(step.read_step_names(out / "assembly.step"))
+    for f in rep["design"]["fingers"]:
+        solids = topo.subshapes(step.read_step(out / f["file"]).shape, "solid")
+        assert len(solids) == 1 and topo.is_valid(solids[0])
+        assert stl_is_watertight(out / f["stl"])[0]
+        assert build.common_volume(parts[f["name"]], parts["workpiece"]) < 0.01

@@ -333,7 +333,7 @@ def _set_source(n: int, k: int, budget: int, rng):
 
 
 def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, grasp_filter, workers, tol: Tolerances = TOL,
-               progress=None, t0=None):
+               progress=None, t0=None, mask=None):
     from .synthesis import RankedSet, Synthesis, order
 
     t0 = time.perf_counter() if t0 is None else t0
@@ -365,6 +365,8 @@ def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, gras
             for t in by_type:
                 by_type[t] += int(np.count_nonzero(types == t))
             keep = np.ones(len(sel), dtype=bool) if grasp_filter == "auto" else types == grasp_filter
+            if mask is not None and keep.any():
+                keep[keep] = mask(sel[keep])
             if keep.any():
                 fc_combos.append(sel[keep])
                 fc_types.append(types[keep])
@@ -385,7 +387,8 @@ def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, gras
             types_b = sets.grasp_types(points, inward, band)
             for t in by_type:
                 by_type[t] += int(np.count_nonzero(fcb & (types_b == t)))
-            for s in np.nonzero(fcb)[0]:
+            ok_b = np.ones(len(band), dtype=bool) if mask is None else mask(band)
+            for s in np.nonzero(fcb & ok_b)[0]:
                 if grasp_filter == "auto" or types_b[s] == grasp_filter:
                     sid = int(ids_b[s])
                     exact[sid] = float(eps_b[s])

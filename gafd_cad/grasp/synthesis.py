@@ -85,10 +85,12 @@ def order(eps: np.ndarray, ids: np.ndarray) -> np.ndarray:
 def synthesize(points: np.ndarray, inward: np.ndarray, com: np.ndarray, contact, *, top_k: int = 20,
                budget: int = DEFAULT_BUDGET, rng: np.random.Generator, grasp_filter: str = "auto",
                kernel: str = "fast", workers: int = 0, tol: Tolerances = TOL,
-               progress: Progress | None = None) -> Synthesis:
+               progress: Progress | None = None, mask=None) -> Synthesis:
     """Rank the force-closure k-sets of the sampled points.
 
     points, inward : (n, 3) sampled points and inward unit normals; ``contact`` a ContactModel.
+    ``mask(combos) -> bool array`` restricts the ranking (not the counts), e.g. to the sets
+    the gripper can realise.
     """
     t0 = time.perf_counter()
     n, k = len(points), contact.min_contacts
@@ -103,6 +105,8 @@ def synthesize(points: np.ndarray, inward: np.ndarray, com: np.ndarray, contact,
         fc = eps > 0
         by_type = {t: int(np.count_nonzero(fc & (types == t))) for t in ("external", "internal", "mixed")}
         keep = fc if grasp_filter == "auto" else fc & (types == grasp_filter)
+        if mask is not None and keep.any():
+            keep[keep] = mask(combos[keep])
         idx = np.nonzero(keep)[0]
         idx = idx[order(eps[idx], ids[idx])][:top_k]
         ranked = tuple(RankedSet(r + 1, int(ids[i]), tuple(int(x) for x in combos[i]), float(eps[i]), str(types[i]))
@@ -112,4 +116,4 @@ def synthesize(points: np.ndarray, inward: np.ndarray, com: np.ndarray, contact,
     from . import kernel as fast
 
     return fast.synthesize(points, inward, blocks, contact, com=np.asarray(com, dtype=float), top_k=top_k, budget=budget, rng=rng,
-                           grasp_filter=grasp_filter, workers=workers, tol=tol, progress=progress, t0=t0)
+                           grasp_filter=grasp_filter, workers=workers, tol=tol, progress=progress, t0=t0, mask=mask)

@@ -32,8 +32,8 @@ jaw:
   position_closed_mm: 12.0      # unverified
   position_open_mm: 20.0
 finger_interface:               # unverified: 2 tapped holes + 2 centring sleeves
-  screws: {count: 2, size: M4, diameter_mm: 4.5, counterbore_diameter_mm: 8.0, counterbore_depth_mm: 4.5, spacing_mm: 12, along: across}
-  dowels: {count: 2, size: 4H7 centring sleeve, diameter_mm: 4.0, spacing_mm: 24, along: across}
+  screws: {count: 2, size: M4, diameter_mm: 4.5, counterbore_diameter_mm: 8.0, counterbore_depth_mm: 4.5, spacing_mm: 10, along: across}
+  dowels: {count: 2, size: 4H7 centring sleeve, diameter_mm: 4.0, spacing_mm: 26, along: across}
   plate_thickness_mm: 8
 housing:                        # unverified
   size_mm: [80, 40, 48]

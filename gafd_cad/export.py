@@ -1,0 +1,221 @@
+"""Output of the finger design stage: editable STEP fingers in their jaw's mounting frame, the
+XCAF assembly at the grasp pose, watertight STL for printing, ``params.yaml`` for rebuilds,
+and the clash report (JSON and Markdown).  Every file is checked before it is written: the
+STEP re-imports as one valid closed solid of the same volume, the STL is watertight.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from . import __version__
+from .errors import OccError
+from .outdir import inside
+
+FINGER_RGB = {1: (0.20, 0.45, 0.80), 2: (0.15, 0.60, 0.45)}
+PART_RGB = (0.95, 0.62, 0.20)
+JAW_RGB = (0.55, 0.55, 0.58)
+HOUSING_RGB = (0.35, 0.36, 0.40)
+
+
+def to_mount_frame(solid_C, frame_C: np.ndarray):
+    from .occ import transform
+
+    return transform.transformed(solid_C, np.linalg.inv(np.asarray(frame_C)))
+
+
+def footprint_mm2(vertices: np.ndarray, triangles: np.ndarray) -> float:
+    """Area of the projection on the plane normal to the approach (C's xy plane), shapely union."""
+    import shapely
+
+    tri = vertices[triangles][:, :, :2]
+    area2 = np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
+    tri = tri[area2 > 1e-12]
+    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
+    return float(shapely.union_all(polys, grid_size=1e-6).area)
+
+
+def stl_is_watertight(path: Path) -> tuple[bool, int]:
+    """Every edge of the STL's triangles (nodes merged) is shared by exactly two triangles."""
+    from .occ.mesh import weld
+
+    data = path.read_bytes()
+    n = int(np.frombuffer(data[80:84], dtype="<u4")[0])
+    rec = np.frombuffer(data[84:84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
+    V = rec["v"].reshape(-1, 3).astype(float)
+    F = np.arange(len(V)).reshape(-1, 3)
+    V, F = weld(V, F, 1e-4)
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return bool(np.all(counts == 2)), n
+
+
+def check_step(path: Path, volume: float) -> None:
+    """Re-import a single-part STEP: one valid closed solid of the expected volume."""
+    from .occ import step, topo
+
+    shape = step.read_step(path).shape
+    solids = topo.subshapes(shape, "solid")
+    if len(solids) != 1 or not topo.is_valid(solids[0]):
+        raise OccError(f"{path.name} does not re-import as one valid solid")
+    v, _ = topo.volume_props(solids[0])
+    if abs(v - volume) > 1e-5 * max(volume, 1.0):  # STEP stores B-spline poles to ~1e-7 mm
+        raise OccError(f"{path.name} re-imports with volume {v:.6g} mm3 instead of {volume:.6g} mm3")
+
+
+def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str, grasp_id: str) -> float:
+    """``<name>.step`` and ``<name>.stl`` of a finger in its mounting frame, both checked; returns
+    the volume (mm^3).  The design run and ``gafd-cad rebuild`` write the same bytes."""
+    from .occ import build, step, topo
+
+    p = inside(tmp, f"{name}.step")
+    step.write_step([step.Component(name, local, FINGER_RGB.get(jaw, (0.5, 0.5, 0.5)))], p,
+                    description=f"gafd-cad {__version__}: {name} for jaw {jaw} of {gripper_name}, "
+                                f"grasp {grasp_id}; mm, mounting face on z = 0")
+    vol, _ = topo.volume_props(local)
+    check_step(p, vol)
+    s = inside(tmp, f"{name}.stl")
+    build.write_stl(local, s, deflection=0.02)
+    ok, _ = stl_is_watertight(s)
+    if not ok:
+        raise OccError(f"{s.name} is not watertight")
+    return vol
+
+
+def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str) -> list[dict]:
+    from .occ import mesh, topo
+
+    out = []
+    for params, solid in design.fingers:
+        local = to_mount_frame(solid, params.mount_frame_C)
+        name = params.name
+        vol = write_finger_files(tmp, name, params.jaw, local, gripper.name, grasp_id)
+        p, s = inside(tmp, f"{name}.step"), inside(tmp, f"{name}.stl")
+        V, F = mesh.shape_mesh(solid, 0.05)
+        box = topo.bbox(local)
+        out.append({"name": name, "file": p.name, "stl": s.name, "jaw": params.jaw, "volume_mm3": vol,
+                    "mass_g": vol * 1e-3 * density, "length_mm": design_length(design, gripper, params),
+                    "footprint_mm2": footprint_mm2(V, F), "bbox_mm": (box[1] - box[0]).tolist(),
+                    "valid": bool(topo.is_valid(local))})
+    return out
+
+
+def design_length(design, gripper, params) -> float:
+    from .layout import _finger_length
+
+    return _finger_length(gripper, params, design.layout["standoff_mm"])
+
+
+def write_assembly(tmp: Path, design, arr) -> Path:
+    from .layout import _gripper_boxes
+    from .occ import build, step
+
+    M = design.pose.matrix_C_to_W()
+    comps = [step.Component("workpiece", arr.part.solid, PART_RGB)]
+    for params, solid in design.fingers:
+        local = to_mount_frame(solid, params.mount_frame_C)
+        comps.append(step.Component(params.name, local, FINGER_RGB[params.jaw], M @ np.asarray(params.mount_frame_C)))
+    for name, lo, hi in _gripper_boxes(arr.gripper, design.layout["jaw_grasp_mm"], design.layout["standoff_mm"]):
+        centre = (lo + hi) / 2
+        shape = build.box(lo - centre, hi - centre)
+        T = np.eye(4)
+        T[:3, 3] = centre
+        comps.append(step.Component(name, shape, HOUSING_RGB if name == "housing" else JAW_RGB, M @ T))
+    order = {"workpiece": 0, "finger_1": 1, "finger_2": 2, "jaw_1": 3, "jaw_2": 4, "housing": 5}
+    comps.sort(key=lambda c: order[c.name])
+    p = inside(tmp, "assembly.step")
+    step.write_step(comps, p, assembly_name="gafd_assembly",
+                    description=f"gafd-cad {__version__}: workpiece, fingers, jaws and housing at the grasp pose, mm")
+    return p
+
+
+def params_document(design, arr, opts_dict: dict) -> dict:
+    return {
+        "schema_version": 1,
+        "gafd_cad": __version__,
+        "units": "mm",
+        "part": {"file": str(arr.part.file), "solid": arr.part.solid_index},
+        "gripper": {"name": arr.gripper.name, "file": arr.gripper.file},
+        "finger_material": arr.finger_material.name,
+        "grasp": {"id": design.grasp["id"], "type": design.grasp["type"], "epsilon": design.grasp["epsilon"],
+                  "contacts": [{"point_id": c["point_id"], "face_id": c["face_id"], "position_mm": c["position_mm"]}
+                               for c in design.grasp["contacts"]]},
+        "pose": {"rotation_C_to_W": design.pose.R.tolist(), "origin_W_mm": design.pose.origin_W.tolist(),
+                 "approach_from": design.setup.approach_from.tolist(),
+                 "table_height_mm": design.setup.table_height_mm},
+        "layout": {"jaw_grasp_mm": design.layout["jaw_grasp_mm"], "jaw_approach_mm": design.layout["jaw_approach_mm"],
+                   "standoff_mm": design.layout["standoff_mm"], "gap_mm": design.layout["gap_mm"]},
+        "options": opts_dict,
+        "fingers": [_plain(p.to_dict()) for p, _ in design.fingers],
+    }
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, np.floating):
+        return float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def write_params(tmp: Path, doc: dict) -> Path:
+    p = inside(tmp, "params.yaml")
+    head = ("# gafd-cad finger parameters (mm, grasp frame C: x closing axis, z approach towards the part).\n"
+            "# Edit a value and run: gafd-cad rebuild params.yaml -o OUT\n")
+    p.write_text(head + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100))
+    return p
+
+
+def clash_document(design, attempts: list) -> dict:
+    pairs = [p.to_dict() for p in design.pairs]
+    verdict = "clash" if any(p["verdict"] == "clash" for p in pairs) else "clear"
+    return {
+        "schema_version": 1,
+        "verdict": verdict,
+        "grasp_id": design.grasp["id"],
+        "tolerance_mm3": design.scene.tol.clash_volume_mm3 if design.scene else None,
+        "method": "python-fcl broad phase on tessellations + containment test (winding number), "
+                  "OpenCascade BRepAlgoAPI_Common volume for every hit",
+        "motion": {"step_mm": design.step_mm, "approach_lift_mm": design.lift_mm,
+                   "jaw_approach_mm": design.layout["jaw_approach_mm"], "jaw_grasp_mm": design.layout["jaw_grasp_mm"],
+                   "poses": len(design.poses)},
+        "poses": [{"label": p.label, "phase": p.phase, "lift_mm": p.lift_mm, "jaw_mm": p.jaw_mm} for p in design.poses],
+        "pairs": pairs,
+        "attempts": [a.to_dict() for a in attempts],
+    }
+
+
+def clash_markdown(doc: dict) -> str:
+    lines = [f"# Clash report: {doc['verdict']}", "",
+             f"Grasp set {doc['grasp_id']}; {doc['motion']['poses']} poses: the approach from "
+             f"{doc['motion']['approach_lift_mm']:.1f} mm above with the jaws at {doc['motion']['jaw_approach_mm']:.2f} mm, "
+             f"the stroke to {doc['motion']['jaw_grasp_mm']:.2f} mm, the grasp pose; step "
+             f"{doc['motion']['step_mm']:.2f} mm. Interference tolerance {doc['tolerance_mm3']} mm3.", "",
+             f"Method: {doc['method']}.", "",
+             "| pair | contact allowed | poses | min distance (mm) | at | broad-phase hits | exact checks | "
+             "max interference (mm3) | verdict |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for p in doc["pairs"]:
+        d = "-" if p["min_distance_mm"] is None else f"{p['min_distance_mm']:.3f}"
+        lines.append(f"| {p['a']} / {p['b']} | {'yes' if p['allowed_contact'] else 'no'} | {p['checked_poses']} | {d} | "
+                     f"{p['min_distance_pose']} | {p['broad_hits']} | {p['exact_checks']} | "
+                     f"{p['max_interference_mm3']:.4g} | {p['verdict']} |")
+    lines += ["", "## Attempts", "", "| grasp set | rank | epsilon | outcome | reason |", "|---|---|---|---|---|"]
+    for a in doc["attempts"]:
+        lines.append(f"| {a['grasp_id']} | {a['rank']} | {a['epsilon']:.6g} | {a['outcome']} | {a['reason']} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_clash(tmp: Path, doc: dict) -> None:
+    inside(tmp, "clash_report.json").write_text(json.dumps(doc, indent=2) + "\n")
+    inside(tmp, "clash_report.md").write_text(clash_markdown(doc))

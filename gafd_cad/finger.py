@@ -1,0 +1,200 @@
+"""One finger from its parameters: fingertip (seed 4.3.1), body (seed 4.3.2) and mounting plate.
+
+Everything here is in the grasp frame C at the grasp pose (see :mod:`gafd_cad.pose`): x along
+the closing axis, z along the approach (down to the table), mm.  A :class:`FingerParams` is
+plain data (it is what ``params.yaml`` stores); :func:`build` turns it into one solid, given
+the workpiece in the same frame.
+
+- Tip: a block centred on the contact (the seed's rule), aligned with the jaw, reaching
+  ``back`` mm outwards along the closing axis, minus the workpiece (exact boolean; grown by
+  ``clearance`` when asked), with lead-in chamfers on its entry edges; only the piece
+  connected to the jaw side is kept.
+- Body: a width x thickness rectangle swept along a planar wire of lines and tangent arcs from
+  the plate to the tip's back.
+- Plate: the jaw's mounting face, thickness from the gripper's finger interface, with screw
+  clearance holes (counterbored on the free side) and dowel holes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .errors import OccError
+
+
+@dataclass
+class TipParams:
+    contact: list  # [x, y, z] C
+    beta: float  # +1 / -1: the outward direction (away from the part's material) along x
+    depth_in: float  # the block reaches this far into the part side of the contact (mm)
+    back: float  # ... and this far outwards (mm)
+    width: float  # along y
+    height: float  # along z
+    z_limit: float  # the block stops here on the table side (z of the table minus clearance)
+    clearance: float = 0.0  # offset of the imprint from the workpiece (mm)
+    chamfer: float = 0.0  # lead-in chamfer leg on the entry edges (mm)
+
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        c = np.asarray(self.contact, dtype=float)
+        x0, x1 = sorted((c[0] - self.beta * self.depth_in, c[0] + self.beta * self.back))
+        z1 = min(c[2] + self.height / 2, self.z_limit)
+        return (np.array([x0, c[1] - self.width / 2, c[2] - self.height / 2]),
+                np.array([x1, c[1] + self.width / 2, z1]))
+
+    def front_x(self) -> float:
+        return float(self.contact[0] - self.beta * self.depth_in)
+
+    def back_x(self) -> float:
+        return float(self.contact[0] + self.beta * self.back)
+
+
+@dataclass
+class BodyParams:
+    path: list  # [[x, z], ...] in the plane y = ``y`` of C, from the plate to the tip
+    y: float
+    thickness: float  # in the path's plane, across the path
+    width: float  # along y
+    bend_radius: float
+
+
+@dataclass
+class HoleParams:
+    kind: str  # screw | dowel
+    centre: list  # [x, y, z] on the jaw-side face of the plate, C
+    axis: list  # unit vector from the jaw side through the plate
+    diameter: float
+    depth: float
+    counterbore_diameter: float = 0.0
+    counterbore_depth: float = 0.0
+    size: str = ""
+
+
+@dataclass
+class PlateParams:
+    lo: list  # box corners, C
+    hi: list
+    holes: list = field(default_factory=list)  # HoleParams
+
+
+@dataclass
+class FingerParams:
+    name: str
+    jaw: int  # 1 (at -x) or 2 (at +x)
+    tips: list  # TipParams (one, or two on the finger that carries two contacts)
+    body: BodyParams | None
+    plate: PlateParams
+    mount_frame_C: list  # 4x4: the jaw's mounting frame (origin on the face, z into the finger) in C
+    bridges: list = field(default_factory=list)  # [[lo], [hi]] boxes joining the tips of a two-tip finger
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict) -> FingerParams:
+        return FingerParams(
+            name=d["name"], jaw=int(d["jaw"]), tips=[TipParams(**t) for t in d["tips"]],
+            body=BodyParams(**d["body"]) if d.get("body") else None,
+            plate=PlateParams(lo=d["plate"]["lo"], hi=d["plate"]["hi"],
+                              holes=[HoleParams(**h) for h in d["plate"].get("holes", [])]),
+            mount_frame_C=d["mount_frame_C"], bridges=d.get("bridges", []),
+        )
+
+
+def tip_block(tip: TipParams):
+    """The fingertip's block, its entry edges chamfered."""
+    from .occ import build
+
+    lo, hi = tip.box()
+    block = build.box(lo, hi)
+    if tip.chamfer > 0:
+        xf = tip.front_x()
+        lines = [(np.array([xf, 0.0, hi[2]]), np.array([0.0, 1.0, 0.0])),  # bottom entry edge
+                 (np.array([xf, lo[1], 0.0]), np.array([0.0, 0.0, 1.0])),  # front vertical edges
+                 (np.array([xf, hi[1], 0.0]), np.array([0.0, 0.0, 1.0]))]
+        leg = min(tip.chamfer, 0.45 * (hi[1] - lo[1]), 0.45 * (hi[2] - lo[2]), 0.45 * (hi[0] - lo[0]))
+        block = build.chamfer_box_edges(block, lines, leg)
+    return block
+
+
+def tip_shadow(tip: TipParams, tool) -> list:
+    """Prisms covering the part's shadow at the tip: block material behind the part, seen
+    along the stroke, would hook around an edge and drag through the part as the jaw opens."""
+    from .occ import build
+
+    lo, hi = tip.box()
+    x_back = tip.back_x() + tip.beta * 0.5
+    x_front = tip.front_x() - tip.beta * 1.0
+    loc_lo = np.array([min(x_front, x_back), lo[1] - 1.0, lo[2] - 1.0])
+    loc_hi = np.array([max(x_front, x_back), hi[1] + 1.0, hi[2] + 1.0])
+    local = build.common(tool, build.box(loc_lo, loc_hi))
+    depth = float(loc_hi[0] - loc_lo[0]) + 2.0
+    return build.shadow_prisms(local, np.array([-tip.beta, 0.0, 0.0]), depth)
+
+
+def build_plate(plate: PlateParams):
+    from .occ import build
+
+    solid = build.box(plate.lo, plate.hi)
+    for h in plate.holes:
+        axis = np.asarray(h.axis, dtype=float)
+        base = np.asarray(h.centre, dtype=float) - axis * 0.5
+        solid = build.cut(solid, build.cylinder(base, axis, h.diameter / 2, h.depth + 1.0))
+        if h.counterbore_diameter > 0 and h.counterbore_depth > 0:
+            top = np.asarray(h.centre, dtype=float) + axis * (h.depth - h.counterbore_depth)
+            solid = build.cut(solid, build.cylinder(top, axis, h.counterbore_diameter / 2, h.counterbore_depth + 0.5))
+    return build.single_solid(solid, "mounting plate")
+
+
+def build_body(body: BodyParams):
+    from .occ import build
+
+    pts = np.array([[x, body.y, z] for x, z in body.path], dtype=float)
+    return build.sweep_rectangle(pts, body.bend_radius, body.width, body.thickness, np.array([0.0, 1.0, 0.0]))
+
+
+def build(params: FingerParams, part_C, part_grown_C=None):
+    """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
+    workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
+    at the grasp pose; the piece that holds the plate is kept."""
+    from .occ import build as b
+    from .occ import topo
+
+    solid = build_plate(params.plate)
+    if params.body is not None:
+        solid = b.single_solid(b.fuse(solid, build_body(params.body)), f"{params.name}: plate and body")
+    for lo, hi in params.bridges:
+        solid = b.single_solid(b.fuse(solid, b.box(lo, hi)), f"{params.name}: bridge between its tips")
+    for tip in params.tips:
+        solid = b.single_solid(b.fuse(solid, tip_block(tip)), f"{params.name}: fingertip block")
+    clearance = max((t.clearance for t in params.tips), default=0.0)
+    tool = part_grown_C if (clearance > 0 and part_grown_C is not None) else part_C
+    cut = b.cut(solid, tool)
+    for tip in params.tips:
+        for prism in tip_shadow(tip, tool):
+            cut = b.cut(cut, prism)
+    pieces = topo.subshapes(cut, "solid")
+    if not pieces:
+        raise OccError(f"{params.name} lies inside the workpiece")
+    centre = (np.asarray(params.plate.lo) + np.asarray(params.plate.hi)) / 2
+    corner = np.asarray(params.plate.lo) + 0.3
+    holding = [p for p in pieces if topo.classify(p, np.array([centre, corner])).max() == 1]
+    keep = max(holding or pieces, key=lambda s: topo.volume_props(s)[0])
+    if params.tips and not any(_touches(keep, t) for t in params.tips):
+        raise OccError(f"{params.name}: the workpiece cuts the fingertip off the body")
+    # the plate's holes again: the body or a tip may have grown over them
+    for h in params.plate.holes:
+        axis = np.asarray(h.axis, dtype=float)
+        base = np.asarray(h.centre, dtype=float) - axis * 0.5
+        keep = b.cut(keep, b.cylinder(base, axis, h.diameter / 2, h.depth + 1.0))
+    return b.single_solid(keep, params.name)
+
+
+def _touches(solid, tip: TipParams) -> bool:
+    """The kept solid still holds material of this tip's block (near its back)."""
+    from .occ import topo
+
+    c = np.asarray(tip.contact, dtype=float)
+    probe = np.array([[tip.back_x() - tip.beta * 0.2, c[1], c[2]]])
+    return topo.classify(solid, probe)[0] >= 0

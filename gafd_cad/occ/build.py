@@ -1,0 +1,310 @@
+"""Solid modelling for the fingers: primitives, checked booleans, chamfers, offsets, the
+pipe-shell sweep of a section along a planar wire of lines and arcs, and STL output."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
+from OCP.BRepBuilderAPI import (
+    BRepBuilderAPI_MakeEdge,
+    BRepBuilderAPI_MakeFace,
+    BRepBuilderAPI_MakePolygon,
+    BRepBuilderAPI_MakeWire,
+)
+from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
+from OCP.BRepOffset import BRepOffset_Skin
+from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape, BRepOffsetAPI_MakePipeShell
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism
+from OCP.GC import GC_MakeArcOfCircle, GC_MakeSegment
+from OCP.GeomAbs import GeomAbs_Intersection
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
+from OCP.StlAPI import StlAPI_Writer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_ListOfShape
+
+from ..errors import OccError
+from . import heal, topo
+
+FUZZY = 1e-5
+
+
+def box(lo, hi) -> TopoDS_Shape:
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    if np.any(hi - lo <= 0):
+        raise OccError(f"box with non-positive size {hi - lo}")
+    b = BRepPrimAPI_MakeBox(gp_Pnt(*lo), gp_Pnt(*hi))
+    b.Build()
+    if not b.IsDone():
+        raise OccError("BRepPrimAPI_MakeBox failed")
+    return b.Solid()
+
+
+def cylinder(base, axis, radius: float, height: float) -> TopoDS_Shape:
+    c = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(*map(float, base)), gp_Dir(*map(float, axis))), float(radius),
+                                 float(height))
+    c.Build()
+    if not c.IsDone():
+        raise OccError("BRepPrimAPI_MakeCylinder failed")
+    return c.Solid()
+
+
+def _boolean(op, a, b, what: str, fuzzy: float = FUZZY) -> TopoDS_Shape:
+    args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(a)
+    tools.Append(b)
+    op.SetArguments(args)
+    op.SetTools(tools)
+    op.SetFuzzyValue(fuzzy)
+    op.SetRunParallel(False)
+    op.Build()
+    if not op.IsDone() or op.Shape().IsNull():
+        raise OccError(f"boolean {what} failed")
+    return op.Shape()
+
+
+def cut(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+    return _boolean(BRepAlgoAPI_Cut(), a, b, "cut", fuzzy)
+
+
+def fuse(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+    return _boolean(BRepAlgoAPI_Fuse(), a, b, "fuse", fuzzy)
+
+
+def common(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+    return _boolean(BRepAlgoAPI_Common(), a, b, "common", fuzzy)
+
+
+def common_volume(a, b) -> float:
+    """Volume (mm^3) of the intersection of two solids: the exact interference."""
+    shape = common(a, b)
+    if topo.count(shape, "solid") == 0:
+        return 0.0
+    return max(0.0, topo.volume_props(shape)[0])
+
+
+def single_solid(shape, what: str) -> TopoDS_Shape:
+    """The one solid of a boolean result, same-domain faces merged; raise otherwise."""
+    solids = topo.subshapes(shape, "solid")
+    if len(solids) != 1:
+        raise OccError(f"{what}: expected one solid, got {len(solids)}")
+    s = heal.unify(solids[0])
+    if not topo.is_valid(s):
+        s = solids[0]
+        if not topo.is_valid(s):
+            raise OccError(f"{what}: the solid is not valid (BRepCheck)")
+    return s
+
+
+def chamfer_box_edges(solid, lines: list[tuple[np.ndarray, np.ndarray]], distance: float) -> TopoDS_Shape:
+    """Chamfer the straight edges of ``solid`` that run along the given lines (point, direction)."""
+    if distance <= 0 or not lines:
+        return solid
+    mk = BRepFilletAPI_MakeChamfer(solid)
+    emap = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(solid, TopAbs_EDGE, TopAbs_FACE, emap)
+    added = 0
+    for i in range(1, emap.Extent() + 1):
+        e = TopoDS.Edge_s(emap.FindKey(i))
+        a, b = _edge_ends(e)
+        for p, d in lines:
+            d = d / np.linalg.norm(d)
+            if _on_line(a, p, d) and _on_line(b, p, d):
+                mk.Add(float(distance), e)
+                added += 1
+    if not added:
+        return solid
+    mk.Build()
+    if not mk.IsDone():
+        raise OccError(f"chamfer of {added} edge(s) by {distance:g} mm failed")
+    return mk.Shape()
+
+
+def _edge_ends(e):
+    from OCP.BRep import BRep_Tool
+    from OCP.TopExp import TopExp as TE
+
+    v1, v2 = TE.FirstVertex_s(e), TE.LastVertex_s(e)
+    p1, p2 = BRep_Tool.Pnt_s(v1), BRep_Tool.Pnt_s(v2)
+    return np.array([p1.X(), p1.Y(), p1.Z()]), np.array([p2.X(), p2.Y(), p2.Z()])
+
+
+def _on_line(q, p, d, tol=1e-6) -> bool:
+    v = q - p
+    return float(np.linalg.norm(v - (v @ d) * d)) < tol
+
+
+def offset_solid(solid, distance: float) -> TopoDS_Shape:
+    """The solid grown by ``distance`` mm (BRepOffsetAPI_MakeOffsetShape, arc joins)."""
+    if distance == 0:
+        return solid
+    mk = BRepOffsetAPI_MakeOffsetShape()
+    mk.PerformByJoin(solid, float(distance), 1e-4, BRepOffset_Skin, False, False, GeomAbs_Intersection, False)
+    if not mk.IsDone():
+        raise OccError(f"offsetting the part by {distance:g} mm failed")
+    out = mk.Shape()
+    solids = topo.subshapes(out, "solid")
+    if solids:
+        return solids[0]
+    shells = topo.subshapes(out, "shell")
+    if len(shells) == 1:
+        return heal.solid_from_shell(shells[0])
+    raise OccError(f"offsetting the part by {distance:g} mm gave no solid")
+
+
+def planar_path(points: np.ndarray, radius: float, min_radius: float = 0.0) -> tuple[list, list]:
+    """Lines and tangent arcs through a 3-D polyline with corners rounded by ``radius``.
+
+    A corner whose segments are too short for ``radius`` gets a smaller one, never below
+    ``min_radius`` (a swept section needs a bend radius above its half thickness).
+    Returns the OCC edges and a description ``[("line", a, b) | ("arc", a, m, b)]``.
+    """
+    P = np.asarray(points, dtype=float)
+    pieces = []
+    start = P[0]
+    for k in range(1, len(P) - 1):
+        a, b, c = P[k - 1], P[k], P[k + 1]
+        u, v = _unit(b - a), _unit(c - b)
+        turn = np.arccos(np.clip(u @ v, -1, 1))
+        if turn < 1e-6:
+            continue
+        r = radius
+        t = r * np.tan(turn / 2)
+        t = min(t, 0.45 * np.linalg.norm(b - a), 0.45 * np.linalg.norm(c - b))
+        r = t / np.tan(turn / 2)
+        if r < min_radius:
+            raise OccError(f"a bend of the finger path has room for a {r:.2f} mm radius only, "
+                           f"below the {min_radius:.2f} mm the section needs")
+        p1, p2 = b - u * t, b + v * t
+        bis = _unit(v - u)
+        centre = b + bis * (r / np.cos(turn / 2))
+        mid = centre + _unit(b - centre) * r
+        if np.linalg.norm(p1 - start) > 1e-9:
+            pieces.append(("line", start, p1))
+        pieces.append(("arc", p1, mid, p2))
+        start = p2
+    pieces.append(("line", start, P[-1]))
+    edges = []
+    for piece in pieces:
+        if piece[0] == "line":
+            seg = GC_MakeSegment(gp_Pnt(*piece[1]), gp_Pnt(*piece[2]))
+            edges.append(BRepBuilderAPI_MakeEdge(seg.Value()).Edge())
+        else:
+            arc = GC_MakeArcOfCircle(gp_Pnt(*piece[1]), gp_Pnt(*piece[2]), gp_Pnt(*piece[3]))
+            edges.append(BRepBuilderAPI_MakeEdge(arc.Value()).Edge())
+    return edges, pieces
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def sweep_rectangle(points: np.ndarray, radius: float, width: float, thickness: float,
+                    binormal: np.ndarray) -> TopoDS_Shape:
+    """Sweep a width x thickness rectangle along a planar path (lines and arcs) into a solid.
+
+    ``binormal`` is the path plane's normal: the rectangle's ``width`` side stays along it.
+    """
+    edges, _ = planar_path(points, radius, min_radius=0.5 * thickness + 0.5)
+    wmk = BRepBuilderAPI_MakeWire()
+    for e in edges:
+        wmk.Add(e)
+    if not wmk.IsDone():
+        raise OccError("building the finger's path wire failed")
+    spine = wmk.Wire()
+    P = np.asarray(points, dtype=float)
+    t0 = _unit(P[1] - P[0])
+    bn = _unit(np.asarray(binormal, dtype=float))
+    nn = np.cross(bn, t0)
+    c = P[0]
+    corners = [c + bn * width / 2 + nn * thickness / 2, c - bn * width / 2 + nn * thickness / 2,
+               c - bn * width / 2 - nn * thickness / 2, c + bn * width / 2 - nn * thickness / 2]
+    poly = BRepBuilderAPI_MakePolygon()
+    for q in corners:
+        poly.Add(gp_Pnt(*q))
+    poly.Close()
+    pipe = BRepOffsetAPI_MakePipeShell(spine)
+    pipe.SetMode(gp_Dir(*bn))
+    pipe.Add(poly.Wire(), False, False)
+    pipe.Build()
+    if not pipe.IsDone() or not pipe.MakeSolid():
+        raise OccError("the pipe-shell sweep of the finger body failed")
+    solid = topo.subshapes(pipe.Shape(), "solid")
+    if len(solid) != 1:
+        raise OccError("the pipe-shell sweep of the finger body gave no solid")
+    s = heal.orient(solid[0])
+    return s
+
+
+def extrude_polygon(points: np.ndarray, direction: np.ndarray) -> TopoDS_Shape:
+    """A prism: the planar polygon ``points`` extruded by the vector ``direction``."""
+    poly = BRepBuilderAPI_MakePolygon()
+    for q in np.asarray(points, dtype=float):
+        poly.Add(gp_Pnt(*q))
+    poly.Close()
+    face = BRepBuilderAPI_MakeFace(poly.Wire(), True)
+    if not face.IsDone():
+        raise OccError("polygon face failed")
+    prism = BRepPrimAPI_MakePrism(face.Face(), gp_Vec(*map(float, direction)))
+    prism.Build()
+    if not prism.IsDone():
+        raise OccError("prism failed")
+    return prism.Shape()
+
+
+def shadow_prisms(shape, direction: np.ndarray, length: float) -> list:
+    """Prisms of the faces of ``shape`` that face ``-direction``... swept along ``direction``.
+
+    With ``direction`` pointing away from the finger into the part, each face that the finger
+    sees is swept through and beyond the part: the union of the prisms is every point whose
+    line of sight towards the finger's side is blocked by the part (the part's shadow).
+    """
+    from OCP.BRepGProp import BRepGProp_Face
+
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    out = []
+    for f in topo.subshapes(shape, "face"):
+        gf = BRepGProp_Face(f)
+        u0, u1, v0, v1 = gf.Bounds()
+        facing = False
+        P, V = gp_Pnt(), gp_Vec()
+        for u in np.linspace(u0, u1, 5):
+            for v in np.linspace(v0, v1, 5):
+                gf.Normal(float(u), float(v), P, V)
+                if V.Magnitude() > 1e-12 and (V.X() * d[0] + V.Y() * d[1] + V.Z() * d[2]) / V.Magnitude() < -1e-6:
+                    facing = True
+                    break
+            if facing:
+                break
+        if not facing:
+            continue
+        mk = BRepPrimAPI_MakePrism(f, gp_Vec(*(d * float(length))), True)
+        mk.Build()
+        if mk.IsDone():
+            out.extend(topo.subshapes(mk.Shape(), "solid"))
+    return out
+
+
+def write_stl(shape, path: Path, deflection: float) -> None:
+    """Binary STL (mm) from a fresh mesh of ``shape``."""
+    from .mesh import triangulate
+
+    triangulate(shape, deflection, 0.3)
+    w = StlAPI_Writer()
+    w.ASCIIMode = False
+    if not w.Write(shape, os.fspath(path)):
+        raise OccError(f"STL export of {Path(path).name} failed")
+
+
+def faces_count(shape) -> int:
+    n = 0
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        n += 1
+        exp.Next()
+    return n

@@ -1,0 +1,145 @@
+"""Gripper feasibility and the grasp pose (the first check of the seed's finger design stage).
+
+The part rests on a table; the gripper comes from the approach side (default: from +Z of the
+part, the table at the part's lowest point).  A grasp set is feasible when its closing axis
+(through the two contacts; for three, from the pair on one finger to the lone contact) is
+perpendicular to the approach within a tolerance, every contact force has a component along
+its jaw's push, and the contacts lie above the table.
+
+Frames, all right-handed, lengths in mm:
+
+- W, the part's STEP frame;
+- C, the grasp frame: x along the closing axis (jaw 2 at +x), z along the approach (pointing
+  from the gripper towards the part, i.e. down onto the table), origin on the gripper's axis
+  at the mean height of the contacts;
+- G, the gripper frame of the template: C shifted by the standoff h along z (G = C - h z).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .tolerances import TOL, Tolerances
+
+AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+
+
+def parse_direction(text: str) -> np.ndarray:
+    """``+z``, ``-x`` ... or ``nx,ny,nz`` -> unit vector."""
+    t = text.strip().lower()
+    if t in AXES:
+        return np.array(AXES[t], dtype=float)
+    if t in ("x", "y", "z"):
+        return np.array(AXES["+" + t], dtype=float)
+    try:
+        v = np.array([float(x) for x in t.split(",")])
+    except ValueError:
+        raise ValueError(f"expected +x, -y, +z ... or three numbers nx,ny,nz, got {text!r}") from None
+    if v.shape != (3,) or np.linalg.norm(v) < 1e-9:
+        raise ValueError(f"expected three numbers nx,ny,nz not all zero, got {text!r}")
+    return v / np.linalg.norm(v)
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Where the part sits and where the gripper comes from."""
+
+    approach_from: np.ndarray  # unit vector, W: the side the gripper comes from (+z: from above)
+    table_height_mm: float  # the table plane's position along approach_from (W)
+
+
+def default_setup(nodes_W: np.ndarray, approach_from: np.ndarray, table_height_mm: float | None = None) -> Setup:
+    a = np.asarray(approach_from, dtype=float)
+    a = a / np.linalg.norm(a)
+    h = float(np.min(nodes_W @ a)) if table_height_mm is None else float(table_height_mm)
+    return Setup(a, h)
+
+
+@dataclass(frozen=True)
+class GraspPose:
+    """A grasp set placed in the gripper: R maps C to W, ``origin_W`` is C's origin in W."""
+
+    R: np.ndarray  # (3, 3) columns: C's x, y, z in W
+    origin_W: np.ndarray
+    jaw_of_contact: tuple[int, ...]  # 1 or 2 per contact
+    contacts_C: np.ndarray  # (k, 3)
+    inward_C: np.ndarray  # (k, 3)
+    grasp_type: str
+    axis_tilt_deg: float  # angle of the closing axis out of the plane normal to the approach
+    table_z_C: float  # the table plane in C (z grows towards the table)
+
+    def to_W(self, pts_C: np.ndarray) -> np.ndarray:
+        return np.asarray(pts_C) @ self.R.T + self.origin_W
+
+    def to_C(self, pts_W: np.ndarray) -> np.ndarray:
+        return (np.asarray(pts_W) - self.origin_W) @ self.R
+
+    def matrix_C_to_W(self) -> np.ndarray:
+        M = np.eye(4)
+        M[:3, :3] = self.R
+        M[:3, 3] = self.origin_W
+        return M
+
+
+class Infeasible(Exception):
+    """A grasp set the gripper cannot realise; the message is the reason, recorded per set."""
+
+
+def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Setup,
+          tol: Tolerances = TOL) -> GraspPose:
+    """The grasp pose of a 2- or 3-contact set, or :class:`Infeasible` with the reason."""
+    P = np.asarray(points_W, dtype=float)
+    N = np.asarray(inward_W, dtype=float)
+    z = -setup.approach_from  # C's z points from the gripper down to the table
+    k = len(P)
+    if k == 2:
+        splits = [((0,), (1,)), ((1,), (0,))]
+    elif k == 3:
+        splits = [((a, b), (c,)) for c in range(3) for a, b in [tuple(i for i in range(3) if i != c)]]
+        splits += [((c,), (a, b)) for (a, b), (c,) in splits]
+    else:
+        raise Infeasible(f"a two-jaw gripper realises 2 or 3 contacts, not {k}")
+    best, best_score, reason = None, -np.inf, "no jaw assignment pushes every contact"
+    for left, right in splits:
+        axis = P[list(right)].mean(axis=0) - P[list(left)].mean(axis=0)
+        along = float(axis @ z)
+        flat = axis - along * z
+        if np.linalg.norm(flat) < 1e-9:
+            reason = "the contacts lie on one line along the approach"
+            continue
+        x = flat / np.linalg.norm(flat)
+        tilt = float(np.degrees(np.arctan2(abs(along), np.linalg.norm(flat))))
+        # jaw 1 (-x) pushes its contacts towards +x for an external grasp, -x for an internal one
+        sign = 1.0 if grasp_type != "internal" else -1.0
+        push = [sign * (N[i] @ x) for i in left] + [-sign * (N[i] @ x) for i in right]
+        score = min(push) - 0.01 * tilt
+        if score > best_score:
+            best_score, best = score, (left, right, x, tilt, push)
+    if best is None:
+        raise Infeasible(reason)
+    left, right, x, tilt, push = best
+    if tilt > tol.approach_perp_deg:
+        raise Infeasible(f"closing axis {tilt:.1f} deg out of the plane normal to the approach "
+                         f"(limit {tol.approach_perp_deg:g} deg)")
+    if min(push) < 0.2:
+        raise Infeasible("a contact's force is nearly perpendicular to the jaw motion "
+                         f"(cosine {min(push):.2f}); the jaw cannot press it")
+    y = np.cross(z, x)
+    R = np.column_stack([x, y, z])
+    centre_x = 0.5 * (P[list(left)].mean(axis=0) + P[list(right)].mean(axis=0))
+    origin = centre_x.copy()
+    Pc = (P - origin) @ R
+    # origin on the gripper axis through the middle of the jaws, at the contacts' mean height
+    origin = origin + R @ np.array([0.0, Pc[:, 1].mean(), Pc[:, 2].mean()])
+    Pc = (P - origin) @ R
+    Nc = N @ R
+    jaw = tuple(1 if i in left else 2 for i in range(k))
+    # C's z is -approach_from: the table plane (q . a = height) sits at z = origin . a - height
+    table_z = float(origin @ setup.approach_from - setup.table_height_mm)
+    for i in range(k):
+        if table_z - Pc[i, 2] < 0.5:
+            raise Infeasible(f"contact {i + 1} is {table_z - Pc[i, 2]:.2f} mm above the table; "
+                             f"a fingertip cannot reach under it")
+    return GraspPose(R, origin, jaw, Pc, Nc, grasp_type, tilt, table_z)

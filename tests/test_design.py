@@ -1,0 +1,200 @@
+"""The finger design stage: exported fingers, the fingertip's fit at the contact, clearance on
+the approach, length, the clash check and its retry, the payload check and the rebuild."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import PARTS, run_cli
+from gafd_cad.occ import build, step, topo
+
+
+@pytest.fixture(scope="module", params=["ball", "cap"])
+def run(request, ball_run, cap_run):
+    return ball_run if request.param == "ball" else cap_run
+
+
+def test_design_ends_clear_with_the_expected_grasp_type(ball_run, cap_run):
+    for (out, rep, _), kind in ((ball_run, "external"), (cap_run, "internal")):
+        assert rep["clash"]["verdict"] == "clear"
+        d = rep["design"]
+        assert d["grasp_type"] == kind and d["attempts"] >= 1
+        assert set(rep["timings_s"]) >= {"sample", "grasp", "design", "export", "total"}
+        for name in ("finger_1.step", "finger_2.step", "assembly.step", "finger_1.stl", "finger_2.stl",
+                     "params.yaml", "clash_report.json", "clash_report.md"):
+            assert (out / name).stat().st_size > 0
+
+
+def test_finger_step_reimports_as_one_valid_solid_in_its_mounting_frame(run):
+    out, rep, _ = run
+    for f in rep["design"]["fingers"]:
+        shape = step.read_step(out / f["file"]).shape
+        solids = topo.subshapes(shape, "solid")
+        assert len(solids) == 1 and topo.is_valid(solids[0])
+        vol, _ = topo.volume_props(solids[0])
+        assert vol == pytest.approx(f["volume_mm3"], rel=1e-6) and vol > 100
+        box = topo.bbox(solids[0])
+        # the mounting face lies on z = 0 and the plate behind it fills z in [0, thickness]
+        assert box[0][2] == pytest.approx(0.0, abs=1e-6) or box[0][2] < 0
+        names = dict(step.read_step_names(out / f["file"]))
+        assert f["name"] in names
+
+
+def _assembly(out):
+    return dict(step.read_step_names(out / "assembly.step"))
+
+
+def test_assembly_components_are_named(run):
+    out, _, _ = run
+    assert set(_assembly(out)) == {"workpiece", "finger_1", "finger_2", "jaw_1", "jaw_2", "housing"}
+
+
+def test_independent_boolean_finds_no_interference(run):
+    out, _, _ = run
+    a = _assembly(out)
+    for x, y in (("finger_1", "workpiece"), ("finger_2", "workpiece"), ("finger_1", "finger_2")):
+        assert build.common_volume(a[x], a[y]) < 0.01, (x, y)
+
+
+def test_fingertip_meets_the_workpiece_at_the_contact(run):
+    out, rep, _ = run
+    a = _assembly(out)
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+
+    grasp = next(g for g in rep["grasps"] + [None] if g and g["id"] == rep["design"]["grasp_id"]) \
+        if any(g["id"] == rep["design"]["grasp_id"] for g in rep["grasps"]) else None
+    params = yaml.safe_load((out / "params.yaml").read_text())
+    contacts = [c["position_mm"] for c in params["grasp"]["contacts"]]
+    if grasp:
+        assert [c["position_mm"] for c in grasp["contacts"]] == contacts
+    for p in contacts:
+        v = BRepBuilderAPI_MakeVertex(gp_Pnt(*p)).Vertex()
+        d = min(BRepExtrema_DistShapeShape(v, a[f]).Value() for f in ("finger_1", "finger_2"))
+        assert d < 0.05, d  # the imprint passes through the contact point
+
+
+def test_fingers_clear_the_part_with_the_jaws_open(run):
+    out, rep, _ = run
+    clash = json.loads((out / "clash_report.json").read_text())
+    assert clash["verdict"] == "clear"
+    approach = [p for p in clash["poses"] if p["phase"] == "approach"]
+    assert len(approach) >= 3 and approach[0]["lift_mm"] > 0
+    # the step is at most half the thinnest finger feature
+    sizes = rep["design"]["tip_mm"], rep["design"]["section_mm"]
+    thinnest = min(min(sizes[0]["width"], sizes[0]["height"]), min(sizes[1].values()))
+    assert clash["motion"]["step_mm"] <= thinnest / 2 + 1e-9
+    pairs = {(p["a"], p["b"]): p for p in clash["pairs"]}
+    for f in ("finger_1", "finger_2"):
+        assert pairs[(f, "workpiece")]["max_interference_mm3"] < 0.01
+        assert pairs[(f, "table")]["verdict"] == "clear"
+    assert pairs[("finger_1", "finger_2")]["min_distance_mm"] > 0.5
+
+
+def test_finger_length_within_the_gripper_maximum(run):
+    out, rep, _ = run
+    for f in rep["design"]["fingers"]:
+        assert 0 < f["length_mm"] <= rep["gripper"]["max_finger_length_mm"]
+        assert f["mass_g"] == pytest.approx(f["volume_mm3"] * 1.2e-3, rel=1e-9)  # rubber
+        assert f["footprint_mm2"] > 0
+
+
+def test_stl_is_watertight_in_mm(run):
+    from gafd_cad.export import stl_is_watertight
+
+    out, rep, _ = run
+    for f in rep["design"]["fingers"]:
+        ok, n = stl_is_watertight(out / f["stl"])
+        assert ok and n > 12
+
+
+def test_payload_is_reported(ball_run):
+    pl = ball_run[1]["payload"]
+    m = pl["mass_kg"]
+    assert pl["required_force_n"] == pytest.approx(m * 9.81 * 2 / (0.6 * 2), rel=1e-9)
+    assert pl["ok"] and pl["gripper_force_n"] == 235
+
+
+def test_rebuild_round_trip_gives_the_same_step(tmp_path, ball_run):
+    out = ball_run[0]
+    r = run_cli("rebuild", out / "params.yaml", "-o", tmp_path / "rb")
+    assert r.returncode == 0, r.stderr
+    for f in ("finger_1.step", "finger_2.step"):
+        assert (tmp_path / "rb" / f).read_bytes() == (out / f).read_bytes()
+
+
+def test_edited_parameter_rebuilds_a_different_finger(tmp_path, ball_run):
+    out = ball_run[0]
+    doc = yaml.safe_load((out / "params.yaml").read_text())
+    doc["fingers"][0]["body"]["width"] += 4.0
+    doc["fingers"][0]["plate"]["holes"] = []
+    p = tmp_path / "edited.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    r = run_cli("rebuild", p, "-o", tmp_path / "rb2")
+    assert r.returncode == 0, r.stderr
+    before = topo.volume_props(step.read_step(out / "finger_1.step").shape)[0]
+    after = topo.volume_props(step.read_step(tmp_path / "rb2" / "finger_1.step").shape)[0]
+    assert after > before  # wider body, no holes
+
+
+def test_deliberate_clash_is_detected_and_the_next_set_tried(tmp_path, ball_run):
+    """A fixture block put where the first design's finger_1 sits: the clash check (fcl, then the
+    exact boolean) must see it, and the design loop must move on to another grasp set."""
+    out, rep, _ = ball_run
+    a = _assembly(out)
+    box = topo.bbox(a["finger_1"])
+    centre = (box[0] + box[1]) / 2
+    centre[2] = box[1][2] - 5.0  # the top of the finger (its plate), well clear of the ball
+    fixture = build.box(centre - 3.0, centre + 3.0)
+    assert build.common_volume(fixture, a["workpiece"]) == 0.0
+    obstacle = tmp_path / "fixture.step"
+    step.write_step([step.Component("fixture", fixture)], obstacle)
+    o2 = tmp_path / "with_fixture"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", o2, "--obstacle", obstacle)
+    assert r.returncode == 0, r.stderr
+    clash = json.loads((o2 / "clash_report.json").read_text())
+    first = clash["attempts"][0]
+    assert first["grasp_id"] == rep["design"]["grasp_id"]
+    assert first["outcome"] == "clash" and "obstacle_1" in first["reason"]
+    assert clash["attempts"][-1]["outcome"] == "designed" and len(clash["attempts"]) >= 2
+    assert clash["verdict"] == "clear" and clash["grasp_id"] != first["grasp_id"]
+    obstacle_pairs = [p for p in clash["pairs"] if p["b"] == "obstacle_1"]
+    assert obstacle_pairs and all(p["verdict"] == "clear" for p in obstacle_pairs)
+
+
+def test_clash_check_sees_interference_and_containment():
+    """The broad phase plus containment, confirmed by the exact boolean, on real solids."""
+    from gafd_cad import clash as cl
+    from gafd_cad.occ import mesh
+
+    big = build.box([0, 0, 0], [20, 20, 20])
+    inner = build.box([5, 5, 5], [8, 8, 8])  # wholly inside: fcl sees no triangle crossing
+    beside = build.box([19, 5, 5], [25, 8, 8])  # 1 x 3 x 3 = 9 mm3 inside
+    solids = []
+    for name, shape, moves in (("workpiece", big, "static"), ("finger_1", inner, "jaw1"), ("finger_2", beside, "jaw2")):
+        V, F = mesh.shape_mesh(shape, 0.1)
+        solids.append(cl.Solid(name, "x", moves, shape, V, F))
+    scene = cl.Scene(solids, jaw_grasp_mm=10.0)
+    pose = [cl.Pose("grasp pose", "grasp", 0.0, 10.0)]
+    res = {(p.a, p.b): p for p in scene.check([("finger_1", "workpiece", False), ("finger_2", "workpiece", False)], pose)}
+    assert res[("finger_1", "workpiece")].verdict == "clash"
+    assert res[("finger_1", "workpiece")].max_interference_mm3 == pytest.approx(27.0, rel=1e-9)
+    assert res[("finger_2", "workpiece")].verdict == "clash"
+    assert res[("finger_2", "workpiece")].max_interference_mm3 == pytest.approx(9.0, rel=1e-9)
+    # moving jaw 2 out by 2 mm frees finger_2
+    far = [cl.Pose("open", "closing", 0.0, 12.0)]
+    r2 = scene.check([("finger_2", "workpiece", False)], far)[0]
+    assert r2.verdict == "clear" and r2.min_distance_mm == pytest.approx(1.0, abs=1e-6)
+
+
+def test_payload_failure_is_a_clear_error(tmp_path):
+    r = run_cli(PARTS / "cube_20.step", "-o", tmp_path / "o", "--part-material", "steel", "--finger-material",
+                "rubber", "--safety-factor", "2000")
+    assert r.returncode == 8, r.stderr
+    assert "cannot hold the part" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
