@@ -8,6 +8,7 @@ import json
 import logging
 import os
 import sys
+import time
 from pathlib import Path
 
 from . import __version__
@@ -37,24 +38,22 @@ def _positive_int(text: str) -> int:
     return v
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
-    return v
+def _number(strict: bool):
+    """An argparse type: a number > 0 (strict) or >= 0."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (v > 0 if strict else v >= 0):
+            raise argparse.ArgumentTypeError(f"expected a number {'>' if strict else '>='} 0, got {text}")
+        return v
+
+    return parse
 
 
-def _nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text}")
-    return v
+_positive_float = _number(strict=True)
+_nonneg_float = _number(strict=False)
 
 
 def _floats(count: int):
@@ -107,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, default=0, help="processes for hulls (default: all cores)")
     g.add_argument("--grasp-only", action="store_true", help="stop after ranking the grasps (no fingers)")
     d = p.add_argument_group("finger design")
+    d.add_argument("--method", choices=("gafd", "envelope"), default="gafd",
+                   help="gafd (default): fingertips at the best grasp set; envelope: blocks minus the whole "
+                        "part side, as Velasco and Newman 1998 and SCHUNK eGrip make them")
     d.add_argument("--approach", default="+z",
                    help="the side the gripper comes from: +z (default, from above), -x ... or nx,ny,nz")
     d.add_argument("--table-height", type=float, metavar="MM",
@@ -131,6 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot acceleration for the payload check (m/s2, default 0)")
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print report.json on stdout (no progress bars)")
+    o.add_argument("--no-html", action="store_true", help="do not render report.html (saves a few seconds)")
+    o.add_argument("--timeout", type=_positive_float, metavar="SECONDS",
+                   help="stop cleanly after this many seconds (exit code 10, nothing written)")
     o.add_argument("-q", "--quiet", action="store_true", help="print errors only")
     o.add_argument("-v", "--verbose", action="store_true", help="log every step (and tracebacks of internal errors)")
     p.add_argument("--list-grippers", action="store_true", help=argparse.SUPPRESS)
@@ -138,8 +143,67 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _Bar:
+    """A one-line progress bar on stderr for one long stage (redrawn in place, cleared at the end)."""
+
+    WIDTH = 30
+
+    def __init__(self, label: str):
+        self.label = label
+        self.last = None
+        self.t0 = time.monotonic()
+
+    def __call__(self, done: int, total: int) -> None:
+        total = max(int(total), 1)
+        frac = min(max(done / total, 0.0), 1.0)
+        filled = int(round(frac * self.WIDTH))
+        line = (f"\rgafd-cad: {self.label} [{'#' * filled}{'.' * (self.WIDTH - filled)}] {100 * frac:3.0f}% "
+                f"({done}/{total}, {time.monotonic() - self.t0:.0f} s)")
+        if line != self.last:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+            self.last = line
+        if done >= total:
+            sys.stderr.write("\r" + " " * (len(line) + 2) + "\r")
+            sys.stderr.flush()
+
+
+def _bars(label: str, total: int):
+    return _Bar(label)
+
+
+class _deadline:
+    """``--timeout``: SIGALRM raises TimeoutExpired, which unwinds every stage; the temporary
+    output folder is removed on the way out, so nothing half-written stays."""
+
+    def __init__(self, seconds: float | None):
+        self.seconds = seconds
+
+    def __enter__(self):
+        if self.seconds:
+            import signal
+
+            from .errors import TimeoutExpired
+
+            def fire(signum, frame):
+                raise TimeoutExpired(f"stopped after --timeout {self.seconds:g} s; nothing was written: allow more "
+                                     f"time or fewer --points")
+
+            self.old = signal.signal(signal.SIGALRM, fire)
+            signal.setitimer(signal.ITIMER_REAL, self.seconds)
+        return self
+
+    def __exit__(self, *exc):
+        if self.seconds:
+            import signal
+
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self.old)
+        return False
+
+
 def _setup_logging(verbose: bool, quiet: bool) -> None:
-    level = logging.DEBUG if verbose else (logging.ERROR if quiet else logging.WARNING)
+    level = logging.INFO if verbose else (logging.ERROR if quiet else logging.WARNING)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("gafd-cad: %(message)s"))
     root = logging.getLogger("gafd_cad")
@@ -179,7 +243,7 @@ def _main(argv: list[str]) -> int:
         from .rebuild import main as rebuild_main
 
         return rebuild_main(argv[1:])
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_intermixed_args(argv)
     _setup_logging(args.verbose, args.quiet or args.json)
     from . import pipeline
 
@@ -194,9 +258,11 @@ def _main(argv: list[str]) -> int:
         tip_height_mm=args.tip_size[1] if args.tip_size else None, tip_depth_mm=args.tip_depth,
         clearance_mm=args.clearance, position_error_mm=args.position_error, section_mm=args.section,
         gap_mm=args.gap, safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration,
-        obstacles=tuple(args.obstacle),
+        obstacles=tuple(args.obstacle), html=not args.no_html, method=args.method,
     )
-    result = pipeline.run(opts)
+    show = not (args.json or args.quiet) and sys.stderr.isatty()
+    with _deadline(args.timeout):
+        result = pipeline.run(opts, progress=_bars if show else pipeline._no_progress)
     if args.json:
         print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
     elif not args.quiet:

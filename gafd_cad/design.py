@@ -57,6 +57,27 @@ class Design:
     options: object = None  # layout.DesignOptions
 
 
+#: what to try when most attempts failed for one kind of reason
+_HINTS = (("stroke", "a gripper with a longer stroke"), ("long", "a gripper that allows longer fingers"),
+          ("too narrow", "an external grasp (--grasp external) or a gripper with slimmer jaws"),
+          ("closing axis", "another --approach"), ("table", "another --table-height or --approach"),
+          ("route", "another --approach or gripper"), ("vs", "another --approach, or move the obstacles"))
+
+
+def no_design_message(attempts: list) -> str:
+    """One line: how many sets were tried, the commonest reason with an example, what to try."""
+    if not attempts:
+        return "no grasp set was tried before the deadline; allow more time (--timeout)"
+    kinds: dict[str, list] = {}
+    for a in attempts:
+        word = next((w for w, _ in _HINTS if w in a.reason), a.outcome)
+        kinds.setdefault(word, []).append(a)
+    word, group = max(kinds.items(), key=lambda kv: len(kv[1]))
+    hint = dict(_HINTS).get(word, "more --points or --max-attempts, another --approach or gripper")
+    return (f"none of the {len(attempts)} best grasp sets gave clash-free fingers; {len(group)} of them because "
+            f"{group[0].grasp_id}: {group[0].reason}; try {hint}")
+
+
 def part_in_C(part_solid, pose: GraspPose):
     from .occ import transform
 
@@ -129,7 +150,7 @@ def try_grasp(grasp: dict, arr, setup: Setup, opts: layout.DesignOptions, tol: T
             fingers.append((params, build_finger(params, part_C, grown)))
         except OccError as e:
             raise Infeasible(f"{params.name}: {e}") from None
-    d = Design(grasp, pose, lay, fingers, part_C, setup=setup)
+    d = Design(grasp, pose, lay, fingers, part_C, setup=setup, options=opts)
     step = 0.5 * thinnest_feature(lay, arr.gripper)
     defl = max(0.02, min(0.1, step / 20))
     scene = build_scene(fingers, part_C, arr.gripper, lay, pose, defl, tol, obstacles)
@@ -144,7 +165,7 @@ def try_grasp(grasp: dict, arr, setup: Setup, opts: layout.DesignOptions, tol: T
 
 def design(arr, ranked: list[dict], setup: Setup, opts: layout.DesignOptions, max_attempts: int = 20,
            tol: Tolerances = TOL, progress=None, deadline: float | None = None,
-           obstacles: list | None = None) -> Design:
+           obstacles: list | None = None, opts_for=None) -> Design:
     """Fig. 2's loop: the best set first; on an infeasible set or a clash, the next one."""
     attempts: list[Attempt] = []
     for i, g in enumerate(ranked[:max_attempts]):
@@ -152,7 +173,7 @@ def design(arr, ranked: list[dict], setup: Setup, opts: layout.DesignOptions, ma
             break
         t0 = time.perf_counter()
         try:
-            d = try_grasp(g, arr, setup, opts, tol, obstacles)
+            d = try_grasp(g, arr, setup, opts_for(g) if opts_for else opts, tol, obstacles)
         except Infeasible as e:
             attempts.append(Attempt(g["id"], g["rank"], g["epsilon"], "infeasible", str(e), time.perf_counter() - t0))
             log.info("%s: %s", g["id"], e)
@@ -172,9 +193,6 @@ def design(arr, ranked: list[dict], setup: Setup, opts: layout.DesignOptions, ma
         if progress:
             progress(min(max_attempts, len(ranked)), min(max_attempts, len(ranked)))
         return d
-    reasons = "; ".join(f"{a.grasp_id}: {a.reason}" for a in attempts[:2])
-    err = NoFeasibleDesign(
-        f"none of the {len(attempts)} best grasp sets gave clash-free fingers ({reasons}"
-        f"{' ...' if len(attempts) > 2 else ''}); try more --points or --max-attempts, another --approach or gripper")
+    err = NoFeasibleDesign(no_design_message(attempts))
     err.attempts = attempts
     raise err

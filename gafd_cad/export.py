@@ -86,11 +86,16 @@ def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str,
     return vol
 
 
-def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str) -> list[dict]:
-    from .occ import mesh, topo
+def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str, tol_mm3: float = 0.01) -> list[dict]:
+    from .occ import build, mesh, topo
 
     out = []
     for params, solid in design.fingers:
+        if not topo.is_valid(solid) or len(topo.subshapes(solid, "solid")) != 1:
+            raise OccError(f"{params.name} is not one valid solid")
+        overlap = build.common_volume(solid, design.part_C)
+        if overlap > tol_mm3:
+            raise OccError(f"{params.name} interferes with the workpiece by {overlap:.3g} mm3")
         local = to_mount_frame(solid, params.mount_frame_C)
         name = params.name
         vol = write_finger_files(tmp, name, params.jaw, local, gripper.name, grasp_id)

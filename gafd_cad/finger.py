@@ -35,13 +35,14 @@ class TipParams:
     z_limit: float  # the block stops here on the table side (z of the table minus clearance)
     clearance: float = 0.0  # offset of the imprint from the workpiece (mm)
     chamfer: float = 0.0  # lead-in chamfer leg on the entry edges (mm)
+    z_top: float | None = None  # the block stops here on the gripper's side (an envelope block: the part's top)
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         c = np.asarray(self.contact, dtype=float)
         x0, x1 = sorted((c[0] - self.beta * self.depth_in, c[0] + self.beta * self.back))
+        z0 = c[2] - self.height / 2 if self.z_top is None else max(c[2] - self.height / 2, self.z_top)
         z1 = min(c[2] + self.height / 2, self.z_limit)
-        return (np.array([x0, c[1] - self.width / 2, c[2] - self.height / 2]),
-                np.array([x1, c[1] + self.width / 2, z1]))
+        return (np.array([x0, c[1] - self.width / 2, z0]), np.array([x1, c[1] + self.width / 2, z1]))
 
     def front_x(self) -> float:
         return float(self.contact[0] - self.beta * self.depth_in)
@@ -125,7 +126,9 @@ def tip_shadow(tip: TipParams, tool) -> list:
 
     lo, hi = tip.box()
     x_back = tip.back_x() + tip.beta * 0.5
-    x_front = tip.front_x() - tip.beta * 1.0
+    # the part's material in front of the block only: past its front face the part's surface
+    # may turn away (a silhouette), and a face that folds back makes a self-overlapping prism
+    x_front = tip.front_x()
     loc_lo = np.array([min(x_front, x_back), lo[1] - 1.0, lo[2] - 1.0])
     loc_hi = np.array([max(x_front, x_back), hi[1] + 1.0, hi[2] + 1.0])
     local = build.common(tool, build.box(loc_lo, loc_hi))

@@ -28,6 +28,7 @@ class DesignOptions:
     section_mm: tuple[float, float] | None = None  # body (thickness, width)
     gap_mm: float = 1.0  # free space kept between the fingers and anything they must not touch
     jaw_reserve_mm: float = 1.0  # stroke kept in hand beyond the grasp (the jaws must still squeeze)
+    tip_to_part_top: bool = False  # the tip blocks stop at the part's top (envelope blocks)
 
 
 BIG = 1e6  # stands in for an unbounded side of a slab (mm)
@@ -220,8 +221,10 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
                 d_k = max(0.5, d_k - (delta - avail) - 0.05)
             if delta <= avail:
                 break
+        z_top = float(mesh.nodes[:, 2].min()) if opts.tip_to_part_top else None
         tips = [TipParams(contact=C[i].tolist(), beta=beta, depth_in=d_k, back=backs[i], width=w_k, height=h_t,
-                          z_limit=table_limit, clearance=opts.clearance_mm, chamfer=opts.position_error_mm)
+                          z_limit=table_limit, clearance=opts.clearance_mm, chamfer=opts.position_error_mm,
+                          z_top=z_top)
                 for i in range(len(C))]
         bridges = []
         if two:
@@ -233,6 +236,12 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
                           ywin=ywin, a=a, bridges=bridges)
 
     # ---- jaw position at the grasp: straight fingers when the stroke allows
+    if ext:
+        span = float(np.ptp(pose.contacts_C[:, 0]))
+        open_span = 2.0 * (jaw.position_open_mm + t_p)
+        if span > open_span:
+            raise Infeasible(f"the contacts are {span:.1f} mm apart, wider than the {2 * jaw.position_open_mm:g} mm the "
+                             f"jaws open (the fingers may reach {t_p:g} mm past each jaw): the stroke is too short")
     delta = max(p["delta"] for p in per_jaw.values())
     s_lo, s_hi = jaw.position_closed_mm, jaw.position_open_mm
     reserve = max(opts.jaw_reserve_mm, 0.02 * gripper.stroke_per_jaw_mm)

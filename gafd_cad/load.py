@@ -150,17 +150,15 @@ def _sew_into_solids(path: Path, shape, tol: Tolerances, notes: list[str]) -> li
     from .occ import heal, topo
 
     nfaces = topo.count(shape, "face")
-    sewn = heal.sew(shape, tol.sew_mm)
-    free = heal.free_edge_count(shape, tol.sew_mm)
+    sewn, free = heal.sew(shape, tol.sew_mm)
     if free:
         # one more try with a coarser tolerance before refusing
         coarse = max(tol.sew_mm * 100, 0.05)
-        free_coarse = heal.free_edge_count(shape, coarse)
-        if free_coarse:
+        sewn, free = heal.sew(shape, coarse)
+        if free:
             raise GeometryError(
-                f"{path.name} holds {nfaces} face(s) that do not close into a solid ({free_coarse} free edges "
+                f"{path.name} holds {nfaces} face(s) that do not close into a solid ({free} free edges "
                 f"remain after sewing at {coarse:g} mm); close the gaps in CAD and export a solid")
-        sewn = heal.sew(shape, coarse)
         notes.append(f"sewed {nfaces} faces into a solid at {coarse:g} mm")
     else:
         notes.append(f"sewed {nfaces} faces into a solid")

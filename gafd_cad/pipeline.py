@@ -68,6 +68,8 @@ class Options:
     safety_factor: float = 2.0
     acceleration_m_s2: float = 0.0
     obstacles: tuple = ()  # STEP files of fixtures or neighbouring parts, in the part's frame
+    html: bool = True  # write report.html
+    method: str = "gafd"  # gafd | envelope
 
     def out_dir(self) -> Path:
         return Path(self.out) if self.out else Path("gafd_out") / Path(self.part).stem
@@ -134,8 +136,12 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_pr
     folder.check()
 
     t = time.perf_counter()
+    log.info("data arrangement: %s", opts.part)
     arr = arrange(opts, tol)
     timings["sample"] = time.perf_counter() - t
+    log.info("part: %.1f mm3, %d faces; %s contacts, mu %g, %d contacts; cloud of %d points",
+             arr.part.volume_mm3, len(arr.part.faces), arr.contact.model, arr.contact.mu, arr.contact.min_contacts,
+             len(arr.cloud))
 
     rng = np.random.default_rng(opts.seed)
     sample_idx = select_points(arr.cloud, opts.points, rng)
@@ -146,6 +152,8 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_pr
                                budget=opts.budget, rng=rng, grasp_filter=opts.grasp, kernel=opts.kernel,
                                workers=opts.workers, tol=tol, progress=progress("grasp sets", 0))
     timings["grasp"] = time.perf_counter() - t
+    log.info("grasp: %d sets, %d force closure, %d qhull calls, %.2f s", syn.sets_considered, syn.force_closure_sets,
+             syn.hulls, timings["grasp"])
 
     rep = build_report(opts, arr, sample_idx, syn)
     warnings = rep["warnings"]
@@ -165,12 +173,26 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_pr
         t = time.perf_counter()
         result.design = _design_stage(opts, arr, pts, inward, sample_idx, tol, progress)
         timings["design"] = time.perf_counter() - t
+    # seconds are not part of the result: they go to timings_s, which a comparison leaves aside
+    for key in [k for k in syn.stats if k.endswith("_s")]:
+        timings[f"grasp_{key[:-2]}"] = syn.stats[key]
+    if "kernel_stats" in rep["synthesis"]:
+        rep["synthesis"]["kernel_stats"] = {k: v for k, v in syn.stats.items() if not k.endswith("_s")}
     with folder as tmp:
         t = time.perf_counter()
+        log.info("writing the results")
         _write_grasp_outputs(tmp, arr, sample_idx, rep)
         if result.design is not None:
             _write_design_outputs(tmp, opts, arr, result.design, rep)
         timings["export"] = time.perf_counter() - t
+        if opts.html:
+            t = time.perf_counter()
+            timings["total"] = time.perf_counter() - t_start
+            rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
+            from . import htmlreport
+
+            htmlreport.write(inside(tmp, "report.html"), arr, sample_idx, rep, result.design)
+            timings["report"] = time.perf_counter() - t
         timings["total"] = time.perf_counter() - t_start
         rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
         report.write_json(inside(tmp, "report.json"), rep)
@@ -224,8 +246,15 @@ def _design_stage(opts: Options, arr: Arrangement, pts, inward, sample_idx, tol:
                                  position_error_mm=opts.position_error_mm, section_mm=opts.section_mm,
                                  gap_mm=opts.gap_mm)
     obstacles = _load_obstacles(opts.obstacles, tol)
+    opts_for = None
+    if opts.method == "envelope":
+        from . import envelope
+
+        nodes = arr.cloud.mesh_nodes
+        candidates = envelope.candidates(nodes, setup, count=opts.max_attempts)
+        opts_for = lambda g: envelope.options_for(g, nodes, setup, dopts)  # noqa: E731
     d = design.design(arr, candidates, setup, dopts, opts.max_attempts, tol, progress=progress("design attempts", 0),
-                      obstacles=obstacles)
+                      obstacles=obstacles, opts_for=opts_for)
     pl = payload.check(arr.mass_g, cm.mu, len(d.grasp["contacts"]), arr.gripper, d.grasp["type"],
                        opts.safety_factor, opts.acceleration_m_s2)
     if not pl.ok:
@@ -233,7 +262,6 @@ def _design_stage(opts: Options, arr: Arrangement, pts, inward, sample_idx, tol:
                            f"finger material with more friction or a lower --safety-factor")
     d.payload = pl
     d.candidates = ranked
-    d.options = dopts
     return d
 
 
@@ -267,7 +295,10 @@ def _write_design_outputs(tmp: Path, opts: Options, arr: Arrangement, d, rep: di
     export.write_params(tmp, doc)
     cdoc = export.clash_document(d, d.attempts)
     export.write_clash(tmp, cdoc)
+    from . import metrics
+
     rep["design"] = {
+        "method": opts.method,
         "grasp_id": d.grasp["id"], "attempts": len(d.attempts), "grasp_type": d.grasp["type"],
         "epsilon": d.grasp["epsilon"], "fingers": fingers,
         "finger_material": arr.finger_material.name,
@@ -285,6 +316,12 @@ def _write_design_outputs(tmp: Path, opts: Options, arr: Arrangement, d, rep: di
                     "min_distance_mm": {f"{p['a']}/{p['b']}": p["min_distance_mm"] for p in cdoc["pairs"]},
                     "max_interference_mm3": max(p["max_interference_mm3"] for p in cdoc["pairs"])}
     rep["payload"] = d.payload.to_dict()
+    m = metrics.evaluate(arr, d)
+    m["finger_volume_mm3"] = sum(f["volume_mm3"] for f in fingers)
+    m["finger_mass_g"] = sum(f["mass_g"] for f in fingers)
+    m["footprint_mm2"] = sum(f["footprint_mm2"] for f in fingers)
+    m["required_force_n"] = d.payload.required_force_n
+    rep["design"]["metrics"] = m
 
 
 def _grasp_entries(arr: Arrangement, sample_idx: np.ndarray, syn) -> list[dict]:
@@ -308,6 +345,8 @@ def _check_options(opts: Options) -> None:
         raise UsageError(f"--points {opts.points} is more than the {MAX_POINTS} gafd-cad samples; use fewer points")
     if opts.grasp not in ("auto", "external", "internal"):
         raise UsageError(f"--grasp must be external, internal or auto, got {opts.grasp!r}")
+    if opts.method not in ("gafd", "envelope"):
+        raise UsageError(f"--method must be gafd or envelope, got {opts.method!r}")
     if opts.top_k < 1:
         raise UsageError("--top must be at least 1")
     if opts.budget < 1:

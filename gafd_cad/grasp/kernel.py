@@ -43,7 +43,7 @@ from .wrench import soft_samples, tangents
 #: margin (cosine of the spherical cap radius) below which a decision goes to qhull
 BAND = 1e-6
 #: pairs or triples processed per numpy batch
-CHUNK = 400_000
+CHUNK = 100_000
 #: hulls per task sent to a worker process
 TASK = 48
 
@@ -111,7 +111,18 @@ def soft_pair_fc(P: np.ndarray, N: np.ndarray, T1: np.ndarray, T2: np.ndarray, i
     possible = ok & ((alpha >= np.pi / 2) | ((c1 >= cmin) & (c2 >= cmin)) | ((c1 <= -cmin) & (c2 <= -cmin)))
     decided = ~possible
     fc = np.zeros(len(i), dtype=bool)
-    idx = np.nonzero(possible)[0]
+    # sufficient: the pure squeeze along the contact line lies strictly inside both cones (the
+    # limit polytope's section at zero torsion is the regular octagon of the equator samples)
+    # the octagon holds the disc of radius cos(pi/8): |q| = tan(angle to the normal) / mu
+    r_in = np.cos(np.pi / 8) - SQUEEZE_MARGIN
+    c_disc = 1.0 / np.sqrt(1.0 + (mu * r_in) ** 2)
+    sq = possible & (np.minimum(np.abs(c1), np.abs(c2)) > c_disc) & (np.sign(c1) == np.sign(c2))
+    rest = np.nonzero(possible & ~sq)[0]
+    if len(rest):
+        sq[rest] = _squeeze_inside(N, T1, T2, i[rest], j[rest], dh[rest], c1[rest], c2[rest], mu)
+    fc[sq] = True
+    decided[sq] = True
+    idx = np.nonzero(possible & ~sq)[0]
     if len(idx) == 0:
         return decided, fc
     A, b = _soft_polytope()
@@ -122,6 +133,25 @@ def soft_pair_fc(P: np.ndarray, N: np.ndarray, T1: np.ndarray, T2: np.ndarray, i
         fc[sl] = m > band
         decided[sl] = np.abs(m) > band
     return decided, fc
+
+
+#: how far inside the octagon the squeeze must be for the shortcut (the rest is decided exactly)
+SQUEEZE_MARGIN = 1e-4
+
+
+def _squeeze_inside(N, T1, T2, i, j, dh, c1, c2, mu) -> np.ndarray:
+    sgn = np.sign(c1)
+    ok = (c1 * sgn > 0) & (c2 * sgn > 0)
+    k = np.arange(8)
+    nu = np.column_stack([np.cos(2 * np.pi * (k + 0.5) / 8), np.sin(2 * np.pi * (k + 0.5) / 8)])
+    limit = np.cos(np.pi / 8) - SQUEEZE_MARGIN
+    for n_idx, f_sign, cn in ((i, 1.0, c1), (j, -1.0, c2)):
+        f = (f_sign * sgn)[:, None] * dh  # the squeeze force at this contact
+        xn = np.abs(cn)
+        q = np.column_stack([np.einsum("sk,sk->s", f, T1[n_idx]), np.einsum("sk,sk->s", f, T2[n_idx])])
+        q /= (mu * np.maximum(xn, 1e-300))[:, None]
+        ok &= (q @ nu.T).max(axis=1) < limit
+    return ok
 
 
 def _soft_constraints(P, N, T1, T2, i, j, dh, dist, mu, gamma, A, b) -> np.ndarray:
@@ -166,10 +196,19 @@ def hard_triple_fc(P: np.ndarray, N: np.ndarray, E: np.ndarray, tri: np.ndarray,
     decided = ~possible & ~((nun > 0) & (nun <= 1e-6 * scale**2))  # nearly collinear: let qhull judge
     fc = np.zeros(len(a), dtype=bool)
     idx = np.nonzero(possible)[0]
-    for lo in range(0, len(idx), CHUNK // 32):
-        sl = idx[lo:lo + CHUNK // 32]
+    for lo in range(0, len(idx), CHUNK // 8):
+        sl = idx[lo:lo + CHUNK // 8]
         g, valid = _hard_constraints(P, E, tri[sl], nu[sl])
-        m = np.where(valid, cap_margin(g), -1.0)
+        # a cheap witness first: equal squeezes, or the mean of the constraint normals
+        m = np.full(len(sl), -np.inf)
+        u = g / np.maximum(np.linalg.norm(g, axis=2, keepdims=True), 1e-300)
+        for z in (np.ones((len(sl), 3)), u.sum(axis=1)):
+            z = _unit(z)
+            m = np.maximum(m, np.einsum("skd,sd->sk", u, z).min(axis=1))
+        m = np.where(valid, m, -1.0)
+        hard = valid & ~(m > band)
+        if hard.any():
+            m[hard] = cap_margin(g[hard])
         fc[sl] = m > band
         decided[sl] = np.abs(m) > band
     return decided, fc
@@ -227,109 +266,194 @@ def _directions(seed: int = 12345, extra: int = 52) -> np.ndarray:
 
 
 def upper_bounds(blocks: np.ndarray, combos: np.ndarray, U: np.ndarray, P: np.ndarray, com: np.ndarray,
-                 L: float) -> np.ndarray:
+                 L: float, support: np.ndarray | None = None, contact=None, N=None, T1=None, T2=None) -> np.ndarray:
     """Upper bounds of epsilon: min over directions u of max over the set's wrenches of u . w.
 
-    Besides the fixed directions ``U``, pairs use the twist about their contact line (power
-    f . (d x (c - p_1)) + d . tau): contact forces on the line do no work in it, only the
-    torsions do, which makes it the weak direction of two soft contacts.
+    ``support`` (n, D) holds each point's max over its wrenches for the fixed directions ``U``.
+    Pairs also use the twist about their contact line (power f . (d x (c - p_1)) + d . tau):
+    contact forces on the line do no work in it, only the torsions do, which makes it the weak
+    direction of two soft contacts.  Its support is evaluated in each contact's frame:
+    u . w = n . v + mu (a t1 . v + b t2 . v) + (mu gamma / L) c (beta . n), maximised over the
+    20 limit-surface samples (a, b, c), with v = alpha + beta x r / L and u = (alpha, beta).
     """
-    h = np.max(np.einsum("nwk,dk->nwd", blocks, U), axis=1)  # (n, D) support per point
-    ub = np.max(h[combos], axis=1).min(axis=1)
+    if support is None:
+        support = np.max(np.einsum("nwk,dk->nwd", blocks, U), axis=1)
+    ub = np.max(support[combos], axis=1).min(axis=1)
+    if combos.shape[1] == 2 and contact is not None and contact.model == "soft_finger":
+        i, j = combos[:, 0], combos[:, 1]
+        d = _unit(P[j] - P[i])
+        alpha = np.cross(d, com[None, :] - P[i])
+        beta = L * d
+        norm = np.sqrt(np.einsum("sk,sk->s", alpha, alpha) + L * L)
+        S = soft_samples()
+        mu, mg = contact.mu, contact.mu * contact.torsion_lever_mm / L
+        for sgn in (1.0, -1.0):
+            best = None
+            for c in (i, j):
+                r = P[c] - com[None, :]
+                v = sgn * (alpha + np.cross(beta, r) / L)
+                base = np.einsum("sk,sk->s", N[c], v)
+                dirs = np.column_stack([mu * np.einsum("sk,sk->s", T1[c], v), mu * np.einsum("sk,sk->s", T2[c], v),
+                                        sgn * mg * np.einsum("sk,sk->s", beta, N[c])])
+                val = base + (dirs @ S.T).max(axis=1)
+                best = val if best is None else np.maximum(best, val)
+            ub = np.minimum(ub, best / norm)
+    elif combos.shape[1] == 3:
+        # three contacts: the friction-limited directions, a push along the normal of their plane
+        # and the twist about it through the point their normals aim at (the centroid here)
+        a, b, c = combos[:, 0], combos[:, 1], combos[:, 2]
+        nu = _unit(np.cross(P[b] - P[a], P[c] - P[a]))
+        q = (P[a] + P[b] + P[c]) / 3.0
+        W = blocks[combos].reshape(len(combos), -1, 6)
+        zero = np.zeros_like(nu)
+        twist = _unit(np.concatenate([np.cross(nu, com[None, :] - q), L * nu], axis=1))
+        for u in (np.concatenate([nu, zero], axis=1), twist):
+            for sgn in (1.0, -1.0):
+                ub = np.minimum(ub, np.einsum("swk,sk->sw", W, sgn * u).max(axis=1))
+    return ub
+
+
+#: sets whose ray bound fixes the first threshold, and sets per batch of ray bounds
+RAY_BLOCK = 8_000
+RAY_CHUNK = 4_000
+
+
+def ray_refine(blocks, combos, ub0, U, P, com, L) -> np.ndarray:
+    """Tighter bounds by ray shooting (:mod:`raylp`): two soft contacts along the twist about
+    their line (both senses); three contacts along the best fixed direction, then along the
+    facet normal found."""
+    from .raylp import ray_bounds
+
+    W = blocks[combos].reshape(len(combos), -1, 6)
     if combos.shape[1] == 2:
         i, j = combos[:, 0], combos[:, 1]
         d = _unit(P[j] - P[i])
         u = _unit(np.concatenate([np.cross(d, com[None, :] - P[i]), L * d], axis=1))
-        for sgn in (1.0, -1.0):
-            sup = np.maximum(np.einsum("swk,sk->sw", blocks[i], sgn * u).max(axis=1),
-                             np.einsum("swk,sk->sw", blocks[j], sgn * u).max(axis=1))
-            ub = np.minimum(ub, sup)
-    return ub
+        rb = np.minimum(ray_bounds(W, u), ray_bounds(W, -u))
+    else:
+        h = np.max(np.einsum("snk,dk->snd", W, U), axis=1)
+        u = U[np.argmin(h, axis=1)]
+        rb = ray_bounds(W, u, iterations=2)
+    return np.minimum(ub0, rb)
 
 
-_W_BLOCKS: np.ndarray | None = None
+_STATE: dict = {}
 
 
-def _init_worker(blocks: np.ndarray) -> None:
-    global _W_BLOCKS
-    _W_BLOCKS = blocks
+def _init_worker(state: dict) -> None:
+    global _STATE
+    _STATE = state
 
 
 def _hull_task(combos: np.ndarray) -> np.ndarray:
+    blocks = _STATE["blocks"]
     out = np.empty(len(combos))
     for s, c in enumerate(combos):
-        out[s] = quality.hull_epsilon(_W_BLOCKS[c].reshape(-1, 6))
+        out[s] = quality.hull_epsilon(blocks[c].reshape(-1, 6))
     return out
 
 
-class HullPool:
-    """qhull epsilons of sets, on ``workers`` processes (inline when 1)."""
+def _filter_task(spec) -> dict:
+    """Force closure (exact where decided), types and cheap bounds for one chunk of sets."""
+    st = _STATE
+    combos = _combos_of(spec, st["n"], st["k"])
+    P, N, T1, T2, contact = st["points"], st["inward"], st["T1"], st["T2"], st["contact"]
+    if st["k"] == 2:
+        decided, fc = soft_pair_fc(P, N, T1, T2, combos[:, 0], combos[:, 1], contact.mu, contact.torsion_lever_mm)
+    else:
+        decided, fc = hard_triple_fc(P, N, st["E"], combos, contact.mu)
+    out = {"considered": len(combos), "decided": int(np.count_nonzero(decided)), "band": combos[~decided],
+           "by_type": {}, "sel": np.empty((0, st["k"]), dtype=np.int64), "ub": np.empty(0), "types": np.empty(0, "U8")}
+    sel = combos[decided & fc]
+    if len(sel):
+        types = sets.grasp_types(P, N, sel)
+        out["by_type"] = {t: int(np.count_nonzero(types == t)) for t in ("external", "internal", "mixed")}
+        keep = np.ones(len(sel), dtype=bool) if st["grasp_filter"] == "auto" else types == st["grasp_filter"]
+        if st["mask"] is not None and keep.any():
+            keep[keep] = st["mask"](sel[keep])
+        if keep.any():
+            out["sel"], out["types"] = sel[keep], types[keep]
+            out["ub"] = upper_bounds(st["blocks"], sel[keep], st["U"], P, st["com"], contact.torque_length_mm,
+                                     st["support"], contact, N, T1, T2)
+    return out
 
-    def __init__(self, blocks: np.ndarray, workers: int):
-        self.blocks = blocks
+
+def _ray_task(args) -> np.ndarray:
+    combos, ub0 = args
+    st = _STATE
+    return ray_refine(st["blocks"], combos, ub0, st["U"], st["points"], st["com"], st["contact"].torque_length_mm)
+
+
+class KernelPool:
+    """The kernel's work on ``workers`` processes (inline when 1): chunks of the filter, qhull."""
+
+    def __init__(self, state: dict, workers: int):
+        self.state = state
         self.workers = max(1, int(workers))
         self.pool = None
         self.count = 0
 
     def __enter__(self):
+        _init_worker(self.state)
         if self.workers > 1:
             import multiprocessing as mp
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             self.pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker,
-                                            initargs=(self.blocks,))
-        else:
-            _init_worker(self.blocks)
+                                            initargs=(self.state,))
         return self
 
     def __exit__(self, *exc):
         if self.pool is not None:
             self.pool.shutdown(wait=True, cancel_futures=True)
 
+    def map(self, fn, items):
+        if self.pool is None:
+            return map(fn, items)
+        return self.pool.map(fn, items)
+
     def eps(self, combos: np.ndarray) -> np.ndarray:
         self.count += len(combos)
         if self.pool is None or len(combos) <= TASK:
-            _init_worker(self.blocks)
             return _hull_task(combos)
         parts = [combos[k:k + TASK] for k in range(0, len(combos), TASK)]
         return np.concatenate(list(self.pool.map(_hull_task, parts)))
 
 
 # --------------------------------------------------------------------------- the kernel
-def _set_source(n: int, k: int, budget: int, rng):
-    """Chunks of sets, in lexicographic order (all of them, or a uniform sample)."""
+def _chunk_specs(n: int, k: int, budget: int, rng) -> list:
+    """Chunks of sets in lexicographic order: ranges of the first index (all sets) or slices of
+    a uniform sample."""
     total = comb(n, k)
     if total > budget:
         combos = sets.sample_combinations(n, k, budget, rng)
-        for lo in range(0, len(combos), CHUNK):
-            yield combos[lo:lo + CHUNK]
-        return
-    if k == 2:
-        rows, size = [], 0
-        for a in range(n - 1):
+        return [("combos", combos[lo:lo + CHUNK]) for lo in range(0, len(combos), CHUNK)]
+    if k not in (2, 3):
+        raise ValueError(f"the fast kernel handles 2 or 3 contacts, not {k}")
+    specs, a0, size = [], 0, 0
+    for a in range(n - k + 1):
+        size += comb(n - a - 1, k - 1)
+        if size >= CHUNK:
+            specs.append(("rows", a0, a + 1))
+            a0, size = a + 1, 0
+    if a0 < n - k + 1:
+        specs.append(("rows", a0, n - k + 1))
+    return specs
+
+
+def _combos_of(spec, n: int, k: int) -> np.ndarray:
+    if spec[0] == "combos":
+        return spec[1]
+    _, a0, a1 = spec
+    rows = []
+    for a in range(a0, a1):
+        if k == 2:
             j = np.arange(a + 1, n, dtype=np.int64)
             rows.append(np.column_stack([np.full(len(j), a, dtype=np.int64), j]))
-            size += len(j)
-            if size >= CHUNK:
-                yield np.vstack(rows)
-                rows, size = [], 0
-        if rows:
-            yield np.vstack(rows)
-        return
-    if k == 3:
-        rows, size = [], 0
-        for a in range(n - 2):
+        else:
             jj, ll = np.triu_indices(n - a - 1, 1)
-            block = np.column_stack([np.full(len(jj), a, dtype=np.int64), jj + a + 1, ll + a + 1])
-            rows.append(block)
-            size += len(block)
-            if size >= CHUNK:
-                yield np.vstack(rows)
-                rows, size = [], 0
-        if rows:
-            yield np.vstack(rows)
-        return
-    raise ValueError(f"the fast kernel handles 2 or 3 contacts, not {k}")
+            rows.append(np.column_stack([np.full(len(jj), a, dtype=np.int64), jj + a + 1, ll + a + 1]))
+    return np.vstack(rows) if rows else np.empty((0, k), dtype=np.int64)
 
 
 def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, grasp_filter, workers, tol: Tolerances = TOL,
@@ -342,39 +466,30 @@ def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, gras
     T1, T2 = tangents(inward)
     E = _cone_edges(inward, T1, T2, contact.mu, contact.cone_edges) if k == 3 else None
     U = _directions()
+    support = np.max(np.einsum("nwk,dk->nwd", blocks, U), axis=1)
+    state = dict(n=n, k=k, points=points, inward=inward, T1=T1, T2=T2, E=E, blocks=blocks, support=support, U=U,
+                 contact=contact, com=com, grasp_filter=grasp_filter, mask=mask)
     considered = 0
     fc_combos, fc_ub, fc_types, band_combos = [], [], [], []
     by_type = {"external": 0, "internal": 0, "mixed": 0}
-    stats = {"necessary_rejected": 0, "decided_exactly": 0, "band_to_qhull": 0}
+    stats = {"decided_exactly": 0, "band_to_qhull": 0}
     t_filter = time.perf_counter()
-    n_chunks_est = max(1, -(-min(total, budget) // CHUNK))
-    for ci, combos in enumerate(_set_source(n, k, budget, rng)):
-        considered += len(combos)
-        if k == 2:
-            decided, fc = soft_pair_fc(points, inward, T1, T2, combos[:, 0], combos[:, 1], contact.mu,
-                                       contact.torsion_lever_mm)
-        else:
-            decided, fc = hard_triple_fc(points, inward, E, combos, contact.mu)
-        stats["decided_exactly"] += int(np.count_nonzero(decided))
-        band = combos[~decided]
-        if len(band):
-            band_combos.append(band)
-        sel = combos[decided & fc]
-        if len(sel):
-            types = sets.grasp_types(points, inward, sel)
-            for t in by_type:
-                by_type[t] += int(np.count_nonzero(types == t))
-            keep = np.ones(len(sel), dtype=bool) if grasp_filter == "auto" else types == grasp_filter
-            if mask is not None and keep.any():
-                keep[keep] = mask(sel[keep])
-            if keep.any():
-                fc_combos.append(sel[keep])
-                fc_types.append(types[keep])
-                fc_ub.append(upper_bounds(blocks, sel[keep], U, points, com, contact.torque_length_mm))
-        if progress:
-            progress(ci + 1, n_chunks_est + 1)
-    stats["filter_s"] = round(time.perf_counter() - t_filter, 4)
-    with HullPool(blocks, workers) as pool:
+    specs = _chunk_specs(n, k, budget, rng)
+    with KernelPool(state, workers) as pool:
+        for ci, out in enumerate(pool.map(_filter_task, specs)):
+            considered += out["considered"]
+            stats["decided_exactly"] += out["decided"]
+            if len(out["band"]):
+                band_combos.append(out["band"])
+            for t, v in out["by_type"].items():
+                by_type[t] += v
+            if len(out["sel"]):
+                fc_combos.append(out["sel"])
+                fc_types.append(out["types"])
+                fc_ub.append(out["ub"])
+            if progress:
+                progress(ci + 1, len(specs) + 1)
+        stats["filter_s"] = round(time.perf_counter() - t_filter, 4)
         exact: dict[int, float] = {}  # set id -> epsilon, for every set qhull evaluated
         combos_by_id: dict[int, np.ndarray] = {}
         types_by_id: dict[int, str] = {}
@@ -400,28 +515,58 @@ def synthesize(points, inward, blocks, contact, *, com, top_k, budget, rng, gras
             UB = np.concatenate(fc_ub)
             TY = np.concatenate(fc_types)
             ids = sets.lex_rank(C, n)
-            # best-first: highest bound first, ties by set id
-            o = np.lexsort((ids, -UB))
             heap: list[tuple[float, int]] = []  # min-heap of (eps, -id) for the current top k
             for sid, e in exact.items():
                 _push(heap, top_k, e, sid)
-            pos = 0
             batch = max(2 * TASK * pool.workers, 64)
-            while pos < len(o):
-                if len(heap) >= top_k and UB[o[pos]] < heap[0][0]:
-                    break
-                take = o[pos:pos + batch]
-                pos += len(take)
-                eps = pool.eps(C[take])
-                for s, e in zip(take, eps):
-                    sid = int(ids[s])
+
+            def evaluate(rows: np.ndarray) -> None:
+                for s_, e in zip(rows, pool.eps(C[rows])):
+                    sid = int(ids[s_])
                     exact[sid] = float(e)
-                    combos_by_id[sid] = C[s]
-                    types_by_id[sid] = str(TY[s])
+                    combos_by_id[sid] = C[s_]
+                    types_by_id[sid] = str(TY[s_])
                     if e > 0:
                         _push(heap, top_k, float(e), sid)
-            stats["best_first_hulls"] = pos
-            stats["fc_candidates"] = int(len(o))
+
+            def threshold() -> float:
+                return heap[0][0] if len(heap) >= top_k else -np.inf
+
+            def ray(rows: np.ndarray) -> np.ndarray:
+                parts = [(C[rows[lo_:lo_ + RAY_CHUNK]], UB[rows[lo_:lo_ + RAY_CHUNK]])
+                         for lo_ in range(0, len(rows), RAY_CHUNK)]
+                return np.concatenate(list(pool.map(_ray_task, parts))) if parts else np.empty(0)
+
+            # best-first in two tiers: the cheap bounds order the sets; ray bounds are computed
+            # block by block down that order; qhull runs on the ray-bounded sets whose bound is
+            # above both the k-th best epsilon so far and every cheap bound not yet refined
+            o = np.lexsort((ids, -UB))
+            RB = np.full(len(C), -np.inf)
+            pending: list[tuple[float, int, int]] = []  # max-heap of (-ray bound, id, row)
+            pos, hulled, refined = 0, 0, 0
+            while True:
+                nxt = UB[o[pos]] if pos < len(o) else -np.inf
+                # evaluate pending sets that no unrefined set can beat
+                take = []
+                while pending and -pending[0][0] >= max(nxt, threshold()) and len(take) < batch:
+                    take.append(heapq.heappop(pending)[2])
+                if take:
+                    evaluate(np.array(take))
+                    hulled += len(take)
+                    continue
+                if pos >= len(o) or nxt < threshold():
+                    if not pending or -pending[0][0] < threshold():
+                        break
+                    continue  # pending sets above the threshold remain: evaluate them
+                block = o[pos:pos + RAY_BLOCK]
+                pos += len(block)
+                RB[block] = ray(block)
+                refined += len(block)
+                for r_ in block:
+                    heapq.heappush(pending, (-RB[r_], int(ids[r_]), int(r_)))
+            stats["ray_bounds"] = refined
+            stats["best_first_hulls"] = hulled
+            stats["fc_candidates"] = int(len(C))
         stats["best_first_s"] = round(time.perf_counter() - t_best, 4)
         hulls = pool.count
     cand = [(sid, e) for sid, e in exact.items() if e > 0]

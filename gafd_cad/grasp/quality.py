@@ -15,10 +15,11 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ..tolerances import TOL, Tolerances
 
-#: qhull options, tried in order.  "Qx" (exact pre-merges) is scipy's default for 6-D; the
-#: second try adds "Q12" (allow wide facets) and "QbB" (scale to the unit cube, which is
-#: undone below through the recomputed offsets) for inputs with nearly coincident points.
-QHULL_OPTIONS = ("Qx", "Qx Q12")
+#: qhull options, tried in order.  "Q0" (no pre-merging) is three times faster than scipy's
+#: default "Qx" for these 6-D hulls but fails (QhullError) on some inputs, which then get
+#: "Qx" (exact pre-merges), then "Qx Q12" (wide facets allowed).  Every epsilon in gafd-cad,
+#: brute force and fast kernel alike, comes from this one function, so they agree to the bit.
+QHULL_OPTIONS = ("Q0", "Qx", "Qx Q12")
 
 NOT_FC = -np.inf
 

@@ -267,7 +267,7 @@ def shadow_prisms(shape, direction: np.ndarray, length: float) -> list:
 
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
-    out = []
+    out, skipped = [], []
     for f in topo.subshapes(shape, "face"):
         gf = BRepGProp_Face(f)
         u0, u1, v0, v1 = gf.Bounds()
@@ -285,8 +285,30 @@ def shadow_prisms(shape, direction: np.ndarray, length: float) -> list:
             continue
         mk = BRepPrimAPI_MakePrism(f, gp_Vec(*(d * float(length))), True)
         mk.Build()
-        if mk.IsDone():
-            out.extend(topo.subshapes(mk.Shape(), "solid"))
+        if not mk.IsDone():
+            continue
+        for solid in topo.subshapes(mk.Shape(), "solid"):
+            # a prism of a reversed face comes out inside-out: as a cutting tool it would take
+            # away everything but itself
+            vol, _ = topo.volume_props(solid)
+            if abs(vol) < 1e-9:
+                continue
+            if vol < 0:
+                solid = solid.Reversed()
+            if topo.is_valid(solid):
+                out.append(solid)
+            else:  # a face that folds back along d (past its silhouette) sweeps a self-overlapping prism
+                skipped.append(f)
+    if skipped:
+        # those faces' shadow: the piece itself moved step by step along d (the clash check still
+        # confirms what remains)
+        from .transform import transformed
+
+        step = max(0.5, length / 40.0)
+        for k in range(1, int(np.ceil(length / step)) + 1):
+            m = np.eye(4)
+            m[:3, 3] = d * step * k
+            out.append(transformed(shape, m))
     return out
 
 

@@ -25,8 +25,9 @@ def fix(shape: TopoDS_Shape, precision: float) -> TopoDS_Shape:
     return out
 
 
-def sew(shape: TopoDS_Shape, tolerance: float) -> TopoDS_Shape:
-    """Sew every face of ``shape`` into shells (BRepBuilderAPI_Sewing)."""
+def sew(shape: TopoDS_Shape, tolerance: float) -> tuple[TopoDS_Shape, int]:
+    """Sew every face of ``shape`` into shells (BRepBuilderAPI_Sewing); returns the sewn
+    shape and the number of free edges left (0: every shell is closed)."""
     sewing = BRepBuilderAPI_Sewing(tolerance)
     for f in topo.subshapes(shape, "face"):
         sewing.Add(f)
@@ -34,16 +35,7 @@ def sew(shape: TopoDS_Shape, tolerance: float) -> TopoDS_Shape:
     out = sewing.SewedShape()
     if out.IsNull():
         raise OccError("sewing the faces gave an empty shape")
-    return out
-
-
-def free_edge_count(shape: TopoDS_Shape, tolerance: float) -> int:
-    """Free (unsewn) edges left after sewing the shape's faces: 0 for a closed shell."""
-    sewing = BRepBuilderAPI_Sewing(tolerance)
-    for f in topo.subshapes(shape, "face"):
-        sewing.Add(f)
-    sewing.Perform()
-    return sewing.NbFreeEdges()
+    return out, sewing.NbFreeEdges()
 
 
 def solid_from_shell(shell: TopoDS_Shape) -> TopoDS_Shape:

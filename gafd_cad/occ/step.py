@@ -4,6 +4,7 @@ assemblies (XCAF) with a fixed header, write watertight STL."""
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -171,3 +172,67 @@ def write_step(components: list[Component], path: Path, *, assembly_name: str | 
     status = writer.Write(os.fspath(path))
     if status != IFSelect_RetDone:
         raise OccError(f"STEP export of {path.name} failed ({str(status).rsplit('_', 1)[-1]})")
+    canonical_styles(Path(path))
+
+
+_ENTITY = re.compile(r"#(\d+) = (.*?);\n(?=#\d+ = |ENDSEC;)", re.S)
+_REF = re.compile(r"#(\d+)")
+
+
+def canonical_styles(path: Path) -> None:
+    """Write the colour styles in a fixed order.
+
+    OpenCascade writes an assembly's styled items in the order of a map keyed by memory
+    addresses, so two identical runs differ there.  The styles are the file's last block, one
+    group per MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION; sort the groups by the
+    item they colour and renumber the block's entities in the new order (forward references
+    are legal in ISO 10303-21).
+    """
+    text = path.read_text()
+    start = text.find("MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION")
+    if start < 0:
+        return
+    start = text.rfind("\n#", 0, start) + 1
+    end = text.find("ENDSEC;", start)
+    block = text[start:end]
+    ents = _ENTITY.findall(text[start:end + len("ENDSEC;")])
+    if not ents or sum(len(f"#{i} = {b};\n") for i, b in ents) != len(block):
+        return  # not the layout this canonicaliser knows: leave the file as written
+    groups, cur = [], []
+    for i, body in ents:
+        if body.startswith("MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION") and cur:
+            groups.append(cur)
+            cur = []
+        cur.append((int(i), body))
+    groups.append(cur)
+    ids = {i for g in groups for i, _ in g}
+
+    def key(g):
+        for _, body in g:
+            if body.startswith("STYLED_ITEM"):
+                return int(_REF.findall(body)[-1])
+        return -1
+
+    groups.sort(key=key)
+    body_of = {i: b for g in groups for i, b in g}
+    # entities in first-visit order from each sorted group's head (a colour shared by several
+    # groups goes with the first of them, whichever wrote it)
+    order, seen = [], set()
+
+    def visit(i: int) -> None:
+        if i in seen or i not in ids:
+            return
+        seen.add(i)
+        order.append(i)
+        for m in _REF.findall(body_of[i]):
+            visit(int(m))
+
+    for g in groups:
+        visit(g[0][0])
+    order += [i for g in groups for i, _ in g if i not in seen]
+    first = min(ids)
+    new = {old: first + k for k, old in enumerate(order)}
+    out = "".join(f"#{new[i]} = " + _REF.sub(lambda m: f"#{new.get(int(m.group(1)), int(m.group(1)))}"
+                                                if int(m.group(1)) in ids else m.group(0), body_of[i]) + ";\n"
+                  for i in order)
+    path.write_text(text[:start] + out + text[end:])

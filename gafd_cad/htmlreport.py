@@ -1,0 +1,179 @@
+"""``report.html``: one self-contained page (pictures embedded as PNG data) that shows a run
+the way the seed's figures do: the sampled points and normals (Fig. 4c, 5), the best grasp
+sets (Fig. 6), the ranking (Table 1), the fingers on the part at the grasp pose (Fig. 8),
+the clash overview (Fig. 9), the payload check and the timings.
+
+Pictures are rendered off-screen with VTK (:mod:`gafd_cad.render`) from the tessellation.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import render
+
+SET_COLOURS = [(0.85, 0.1, 0.1), (0.1, 0.45, 0.85), (0.1, 0.65, 0.2), (0.8, 0.45, 0.0), (0.55, 0.2, 0.7)]
+
+
+def _png(scene: render.Scene, view: render.View, size=(760, 560)) -> str:
+    with tempfile.TemporaryDirectory() as d:
+        p = render.render(scene, view, Path(d) / "v.png", size=size)
+        return "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii")
+
+
+def _views_for(points: np.ndarray):
+    """Iso, front and top views looking at the given points' centre."""
+    c = points.mean(axis=0)
+    return c, {k: v for k, v in render.STANDARD_VIEWS.items() if k in ("iso", "front", "top")}
+
+
+def _centred(items, c):
+    out = []
+    for it in items:
+        if isinstance(it, render.MeshItem):
+            out.append(render.MeshItem(it.vertices - c, it.triangles, it.rgb, it.opacity, it.edges))
+        elif isinstance(it, render.PointsItem):
+            out.append(render.PointsItem(it.points - c, it.rgb, it.size, it.normals, it.normal_length))
+        elif isinstance(it, render.LinesItem):
+            out.append(render.LinesItem(it.segments - c, it.rgb, it.width))
+    return out
+
+
+def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
+    """Data URIs of every picture, keyed by figure name."""
+    from .occ import mesh
+
+    cloud = arr.cloud
+    V, F = cloud.mesh_nodes, cloud.mesh_triangles
+    size = float(np.linalg.norm(arr.part.size_mm))
+    c = 0.5 * (arr.part.bbox_mm[0] + arr.part.bbox_mm[1])
+    part_item = render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.55)
+    out = {}
+    pts, nrm = cloud.points[sample_idx], cloud.normals[sample_idx]
+    items = [part_item, render.PointsItem(pts, (0.1, 0.3, 0.9), size * 0.08, nrm, size * 0.06)]
+    out["samples"] = _png(render.Scene(_centred(items, c)),
+                          render.View(direction=(1, -1.3, 0.9), title=f"{len(pts)} sampled points and normals"))
+    segs, items = [], [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.35)]
+    for g, col in zip(report["grasps"][:5], SET_COLOURS):
+        P = np.array([x["position_mm"] for x in g["contacts"]])
+        seg = np.array([[P[i], P[(i + 1) % len(P)]] for i in range(len(P) if len(P) > 2 else 1)])
+        items.append(render.LinesItem(seg, col, 4.0))
+        items.append(render.PointsItem(P, col, size * 0.15))
+    out["best_sets"] = _png(render.Scene(_centred(items, c)),
+                            render.View(direction=(1, -1.3, 0.9), title="the five best grasp sets"))
+    if design is not None:
+        M = design.pose.matrix_C_to_W()
+        fitems = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 1.0)]
+        for (params, solid), col in zip(design.fingers, ((0.25, 0.50, 0.85), (0.20, 0.65, 0.50))):
+            fv, ff = mesh.shape_mesh(solid, max(0.02, size * 5e-4))
+            fitems.append(render.MeshItem(fv @ M[:3, :3].T + M[:3, 3], ff, col, 1.0, True))
+        # views in the grasp's own frame: across the closing axis (both fingers side by side),
+        # along it, and down the approach
+        x, y, z = (M[:3, i] for i in range(3))
+        up = -z
+        views = (("iso", y + 0.6 * x - 0.8 * z, up), ("side", y, up), ("end", x, up), ("top", -z, y))
+        for name, view, upv in views:
+            out[f"fingers_{name}"] = _png(render.Scene(_centred(fitems, c)),
+                                          render.View(direction=tuple(view), up=tuple(upv),
+                                                      title=f"fingers at the grasp pose: {name}"))
+        from .layout import _gripper_boxes
+        from .occ import build
+
+        citems = list(fitems)
+        for nm, lo, hi in _gripper_boxes(arr.gripper, design.layout["jaw_grasp_mm"], design.layout["standoff_mm"]):
+            bv, bf = mesh.shape_mesh(build.box(lo, hi), 1.0)
+            citems.append(render.MeshItem(bv @ M[:3, :3].T + M[:3, 3], bf, (0.5, 0.5, 0.55), 0.25))
+        out["clash"] = _png(render.Scene(_centred(citems, c)),
+                            render.View(direction=tuple(y + 0.5 * x - 0.6 * z), up=tuple(-z),
+                                        title="clash check: part, fingers, jaws, housing"))
+    return out
+
+
+def _table(rows: list[list], head: list[str]) -> str:
+    h = "".join(f"<th>{html.escape(str(x))}</th>" for x in head)
+    b = "".join("<tr>" + "".join(f"<td>{html.escape(str(x))}</td>" for x in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{h}</tr></thead><tbody>{b}</tbody></table>"
+
+
+def _img(uri: str, alt: str) -> str:
+    return f'<figure><img src="{uri}" alt="{html.escape(alt)}"><figcaption>{html.escape(alt)}</figcaption></figure>'
+
+
+CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}
+h1{font-size:1.6em}h2{font-size:1.2em;border-bottom:1px solid #ccc;padding-top:.6em}
+table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:.9em}
+th{background:#eef}figure{display:inline-block;margin:.4em}img{max-width:560px;border:1px solid #ddd}
+.ok{color:#070;font-weight:bold}.bad{color:#b00;font-weight:bold}figcaption{font-size:.85em;color:#555}"""
+
+SCRIPT = """<script>
+window.addEventListener('load', function () {
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) { if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++; }
+  document.body.setAttribute('data-images', ok + '/' + imgs.length);
+});
+</script>"""
+
+
+def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None) -> None:
+    figs = figures(arr, sample_idx, report, design)
+    p, c, s = report["part"], report["contact"], report["synthesis"]
+    parts = [f"<h1>gafd-cad: {html.escape(Path(p['file']).name)}</h1>",
+             f"<p>Gripper {html.escape(report['gripper']['name'])}; {c['finger_material']} fingers on "
+             f"{c['part_material']}: {c['model'].replace('_', ' ')} contacts, mu {c['mu']:g}, "
+             f"{c['min_contacts']} contacts. {s['points']} points, {s['sets']:,} grasp sets, "
+             f"{s['force_closure_sets']:,} force closure.</p>"]
+    verdict = report.get("clash", {}).get("verdict")
+    if verdict:
+        cls = "ok" if verdict == "clear" else "bad"
+        parts.append(f'<p>Design: grasp set {report["design"]["grasp_id"]} after {report["design"]["attempts"]} '
+                     f'attempt(s); clash check <span class="{cls}">{verdict}</span>.</p>')
+    parts.append("<h2>Data arrangement: point cloud (seed Fig. 4c, 5)</h2>")
+    parts.append(_img(figs["samples"], "sampled points with their outward normals"))
+    parts.append("<h2>Grasp: the best grasp sets (seed Fig. 6) and their ranking (seed Table 1)</h2>")
+    parts.append(_img(figs["best_sets"], "the five best grasp sets (red first)"))
+    k = c["min_contacts"]
+    rows = [[g["rank"], g["id"], *[f"P-{x['point_id']}" for x in g["contacts"]], *[f"S-{x['face_id']}" for x in g["contacts"]],
+             g["type"], f"{g['epsilon']:.6g}"] for g in report["grasps"]]
+    parts.append(_table(rows, ["rank", "grasp set", *[f"point {i + 1}" for i in range(k)],
+                               *[f"surface {i + 1}" for i in range(k)], "type", "epsilon"]))
+    if design is not None:
+        parts.append("<h2>Finger design: the fingers at the grasp pose (seed Fig. 8)</h2>")
+        captions = {"iso": "isometric", "side": "across the closing axis", "end": "along the closing axis",
+                    "top": "down the approach"}
+        for name, cap in captions.items():
+            parts.append(_img(figs[f"fingers_{name}"], f"fingers at the grasp pose, {cap}"))
+        rows = [[f["name"], f["file"], f"{f['volume_mm3']:.0f}", f"{f['mass_g']:.1f}", f"{f['length_mm']:.1f}",
+                 f"{f['footprint_mm2']:.0f}"] for f in report["design"]["fingers"]]
+        parts.append(_table(rows, ["finger", "file", "volume mm3", "mass g", "length mm", "footprint mm2"]))
+        parts.append("<h2>Collision detection (seed Fig. 9)</h2>")
+        parts.append(_img(figs["clash"], "clash check scene"))
+        import json
+
+        clash = json.loads((path.parent / "clash_report.json").read_text())
+        rows = [[f"{q['a']} / {q['b']}", q["checked_poses"],
+                 "-" if q["min_distance_mm"] is None else f"{q['min_distance_mm']:.2f}", q["min_distance_pose"],
+                 f"{q['max_interference_mm3']:.3g}", q["verdict"]] for q in clash["pairs"]]
+        parts.append(_table(rows, ["pair", "poses", "min distance mm", "at", "interference mm3", "verdict"]))
+        rows = [[a["grasp_id"], a["rank"], f"{a['epsilon']:.6g}", a["outcome"], a["reason"]] for a in clash["attempts"]]
+        parts.append(_table(rows, ["grasp set", "rank", "epsilon", "outcome", "reason"]))
+        pl = report["payload"]
+        parts.append("<h2>Payload check</h2>")
+        parts.append(_table([[f"{pl['mass_kg'] * 1000:.1f} g", pl["mu"], pl["contacts"], pl["safety_factor"],
+                              pl["acceleration_m_s2"], f"{pl['required_force_n']:.3g}", f"{pl['gripper_force_n']:g}",
+                              "ok" if pl["ok"] else pl["reason"]]],
+                            ["mass", "mu", "contacts", "safety factor", "acceleration m/s2", "required N",
+                             "gripper N", "verdict"]))
+        parts.append(f"<p>Rule: {html.escape(pl['rule'])}.</p>")
+    parts.append("<h2>Timings</h2>")
+    parts.append(_table([[k_, f"{v:.2f}"] for k_, v in report.get("timings_s", {}).items()], ["stage", "seconds"]))
+    warnings = report.get("warnings") or []
+    if warnings:
+        parts.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in warnings) + "</ul>")
+    doc = (f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>gafd-cad report</title>"
+           f"<style>{CSS}</style></head><body>{''.join(parts)}{SCRIPT}</body></html>\n")
+    path.write_text(doc)

@@ -1,0 +1,166 @@
+"""Reliability: more bad inputs (geometry that is not a usable solid, absurd sizes and units, a
+part too big for the gripper, a face-count bomb), determinism, --timeout, validated outputs."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import PARTS, run_cli
+from gafd_cad.occ import build, step, topo
+
+CUBE = PARTS / "cube_20.step"
+
+
+def _faces_step(path: Path, faces: list) -> Path:
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    comp = TopoDS_Compound()
+    b = BRep_Builder()
+    b.MakeCompound(comp)
+    for f in faces:
+        b.Add(comp, f)
+    step.write_step([step.Component("faces", comp)], path)
+    return path
+
+
+def _cube_faces():
+    return topo.subshapes(build.box([0, 0, 0], [20, 20, 20]), "face")
+
+
+def _scaled_cube(path: Path, size: float) -> Path:
+    step.write_step([step.Component("cube", build.box([0, 0, 0], [size] * 3))], path)
+    return path
+
+
+def one_line_error(r, code, pattern, out: Path):
+    assert r.returncode == code, (r.returncode, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and re.search(pattern, lines[0]), r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_lone_faces_are_sewn_into_a_solid(tmp_path):
+    path = _faces_step(tmp_path / "faces.step", _cube_faces())
+    r = run_cli(path, "-o", tmp_path / "o", "--grasp-only", "--json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["part"]["volume_mm3"] == pytest.approx(8000.0, rel=1e-6)
+    assert any("sewed 6 faces" in h for h in rep["part"]["healing"])
+
+
+def test_open_shell_is_refused(tmp_path):
+    path = _faces_step(tmp_path / "open.step", _cube_faces()[:5])
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out), 4, r"do not close into a solid .* free edges", out)
+
+
+def test_zero_volume_is_refused(tmp_path):
+    f = _cube_faces()[0]
+    path = _faces_step(tmp_path / "flat.step", [f, f.Reversed()])
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out), 4, r"(zero volume|encloses no volume|do not close)", out)
+
+
+def test_several_solids_need_solid_option(tmp_path):
+    path = tmp_path / "two.step"
+    step.write_step([step.Component("a", build.box([0, 0, 0], [10, 10, 10])),
+                     step.Component("b", build.box([30, 0, 0], [45, 10, 10]))], path, assembly_name="two")
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out), 4, r"holds 2 solids .* --solid N", out)
+    r = run_cli(path, "-o", out, "--solid", "2", "--grasp-only", "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["part"]["volume_mm3"] == pytest.approx(1500.0)
+
+
+@pytest.mark.parametrize("size,pattern", [(10000.0, r"m across .*larger than any gripper"),
+                                          (0.1, r"too small to grip")])
+def test_absurd_sizes_are_refused(tmp_path, size, pattern):
+    path = _scaled_cube(tmp_path / "c.step", size)
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out), 4, pattern, out)
+
+
+def test_inch_file_is_converted_and_reported(tmp_path):
+    src = CUBE.read_text()
+    inch = src.replace("( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) )",
+                       "( CONVERSION_BASED_UNIT('INCH',#9001) LENGTH_UNIT() NAMED_UNIT(#9002) )")
+    inch = inch.replace("ENDSEC;\nEND-ISO", "#9001=LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE(25.4),#9003);\n"
+                        "#9002=DIMENSIONAL_EXPONENTS(1.,0.,0.,0.,0.,0.,0.);\n"
+                        "#9003=( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) );\nENDSEC;\nEND-ISO")
+    path = tmp_path / "cube_inch.step"
+    path.write_text(inch)
+    r = run_cli(path, "-o", tmp_path / "o", "--grasp-only", "--json", "robotiq_2f140")
+    assert r.returncode == 0, r.stderr
+    part = json.loads(r.stdout)["part"]
+    assert part["converted_from"] == "inch" and part["bbox_mm"]["size"] == pytest.approx([508.0] * 3, rel=1e-6)
+
+
+def test_part_wider_than_the_stroke(tmp_path):
+    path = _scaled_cube(tmp_path / "wide.step", 150.0)  # a 150 mm cube, 85 mm of opening
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out, "--max-attempts", "5"), 7,
+                   r"none of the 5 best grasp sets .*(stroke|long).*; try a gripper", out)
+
+
+def test_tens_of_thousands_of_faces_are_refused_early(tmp_path):
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    comp = TopoDS_Compound()
+    b = BRep_Builder()
+    b.MakeCompound(comp)
+    unit = build.box([0, 0, 0], [1, 1, 1])
+    from gafd_cad.occ.transform import transformed
+
+    for i in range(3400):  # 20,400 faces
+        m = np.eye(4)
+        m[:3, 3] = [2.0 * (i % 60), 2.0 * (i // 60), 0.0]
+        b.Add(comp, transformed(unit, m))
+    path = tmp_path / "many.step"
+    step.write_step([step.Component("many", comp)], path)
+    out = tmp_path / "o"
+    one_line_error(run_cli(path, "-o", out, timeout=300), 4, r"20400 faces, more than the 20000", out)
+
+
+def test_timeout_ends_cleanly(tmp_path):
+    out = tmp_path / "o"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--points", "3000", "--timeout", "1")
+    one_line_error(r, 10, r"stopped after --timeout 1 s; nothing was written", out)
+    assert not list(tmp_path.glob(".o.partial-*"))
+
+
+def _comparable_json(path: Path) -> dict:
+    d = json.loads(path.read_text())
+    d.pop("timings_s", None)
+    d.pop("output", None)
+    return d
+
+
+def test_same_inputs_and_seed_give_identical_files(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for o in (a, b):
+        r = run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", o, "--seed", "7", "--no-html")
+        assert r.returncode == 0, r.stderr
+    for name in ("samples.csv", "grasps.csv", "params.yaml", "finger_1.step", "finger_2.step", "assembly.step",
+                 "finger_1.stl", "finger_2.stl", "clash_report.md"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert _comparable_json(a / "report.json") == _comparable_json(b / "report.json")
+    # and another seed gives other samples
+    c = tmp_path / "c"
+    assert run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", c, "--seed", "8", "--grasp-only",
+                   "--no-html").returncode == 0
+    assert (c / "samples.csv").read_bytes() != (a / "samples.csv").read_bytes()
+
+
+def test_outputs_are_validated_solids_without_interference(ball_run):
+    out, rep, _ = ball_run
+    parts = dict(step.read_step_names(out / "assembly.step"))
+    for f in rep["design"]["fingers"]:
+        assert f["valid"]
+        assert build.common_volume(parts[f["name"]], parts["workpiece"]) < 0.01

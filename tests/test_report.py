@@ -1,0 +1,85 @@
+"""report.html (self-contained, every picture loads in headless Chromium), progress bars on a
+terminal, and the quiet / verbose / JSON modes."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from conftest import PARTS, ROOT, run_cli
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.parametrize("which", ["ball", "cap"])
+def test_report_html_is_self_contained_with_the_seed_figures(which, ball_run, cap_run):
+    out, rep, _ = ball_run if which == "ball" else cap_run
+    page = (out / "report.html").read_text()
+    imgs = re.findall(r'<img src="([^"]+)"', page)
+    assert len(imgs) >= 7  # samples, best sets, 4 finger views, clash scene
+    assert all(src.startswith("data:image/png;base64,") for src in imgs)
+    assert not re.search(r'(src|href)="https?://', page)  # opens offline
+    for heading in ("point cloud (seed Fig. 4c, 5)", "best grasp sets (seed Fig. 6)", "Table 1",
+                    "grasp pose (seed Fig. 8)", "Collision detection (seed Fig. 9)", "Payload check", "Timings"):
+        assert heading in page
+    # Table 1: every reported grasp set is a row
+    for g in rep["grasps"]:
+        assert f"<td>{g['id']}</td>" in page
+
+
+@pytest.mark.skipif(not CHROMIUM, reason="no chromium on PATH (Debian package 'chromium')")
+@pytest.mark.parametrize("which", ["ball", "cap"])
+def test_every_image_loads_in_headless_chromium(which, ball_run, cap_run, tmp_path):
+    out = (ball_run if which == "ball" else cap_run)[0]
+    r = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                        f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000", "--dump-dom",
+                        (out / "report.html").as_uri()], capture_output=True, text=True, timeout=120)
+    m = re.search(r'data-images="(\d+)/(\d+)"', r.stdout)
+    assert m, r.stderr[-2000:]
+    loaded, total = map(int, m.groups())
+    assert total >= 7 and loaded == total
+
+
+def _run_on_a_terminal(args, cwd):
+    """Run the CLI with stderr on a pseudo-terminal (as a user at a shell) and collect both."""
+    import pty
+
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", *map(str, args)], stdout=subprocess.PIPE,
+                         stderr=slave, cwd=cwd)
+    os.close(slave)
+    err = b""
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        err += chunk
+    out, _ = p.communicate(timeout=600)
+    os.close(master)
+    return p.returncode, out.decode(), err.decode(errors="replace")
+
+
+def test_progress_bars_on_a_terminal_only(tmp_path):
+    code, out, err = _run_on_a_terminal([PARTS / "ping_pong_ball.step", "-o", tmp_path / "t", "--no-html"], tmp_path)
+    assert code == 0
+    assert "gafd-cad: grasp sets" in err and "gafd-cad: design attempts" in err
+    # not a terminal (the pipe of run_cli): no bars
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "p", "--no-html")
+    assert r.returncode == 0 and "grasp sets" not in r.stderr
+
+
+def test_quiet_and_verbose(tmp_path):
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "q", "--grasp-only", "-q")
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "v", "--grasp-only", "-v")
+    assert r.returncode == 0
+    assert "data arrangement" in r.stderr and "grasp:" in r.stderr and "part      ping_pong_ball.step" in r.stdout
