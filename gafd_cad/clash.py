@@ -75,6 +75,17 @@ def winding_inside(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarr
     return out
 
 
+def mesh_object(V: np.ndarray, F: np.ndarray):
+    """A python-fcl collision object of a triangle mesh (a BVH of its triangles)."""
+    import fcl
+
+    model = fcl.BVHModel()
+    model.beginModel(len(V), len(F))
+    model.addSubModel(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int32))
+    model.endModel()
+    return fcl.CollisionObject(model, fcl.Transform())
+
+
 class Scene:
     """Solids in the grasp frame C and their motions."""
 
@@ -88,15 +99,9 @@ class Scene:
         for s in solids:
             if s.box is not None:
                 lo, hi = (np.asarray(v, dtype=float) for v in s.box)
-                geom = fcl.Box(*(hi - lo))
-                centre = (lo + hi) / 2
+                self._objs[s.name] = (fcl.CollisionObject(fcl.Box(*(hi - lo)), fcl.Transform()), (lo + hi) / 2)
             else:
-                geom = fcl.BVHModel()
-                geom.beginModel(len(s.vertices), len(s.triangles))
-                geom.addSubModel(s.vertices.astype(np.float64), s.triangles.astype(np.int32))
-                geom.endModel()
-                centre = np.zeros(3)
-            self._objs[s.name] = (fcl.CollisionObject(geom, fcl.Transform()), centre)
+                self._objs[s.name] = (mesh_object(s.vertices, s.triangles), np.zeros(3))
 
     def offset(self, solid: Solid, pose: Pose) -> np.ndarray:
         """Translation of ``solid`` at ``pose`` relative to the grasp pose (C)."""

@@ -174,29 +174,52 @@ def _bars(label: str, total: int):
 
 class _deadline:
     """``--timeout``: SIGALRM raises TimeoutExpired, which unwinds every stage; the temporary
-    output folder is removed on the way out, so nothing half-written stays."""
+    output folder is removed on the way out, so nothing half-written stays.  A signal waits
+    for a long OpenCascade call to return to Python: a watchdog thread ends the process (after
+    removing the temporary folders) if the unwinding has not finished a few seconds later."""
+
+    GRACE_S = 5.0
+    fired: str = ""  # the message, once the deadline has passed
 
     def __init__(self, seconds: float | None):
         self.seconds = seconds
+        self.message = f"stopped after --timeout {seconds:g} s; nothing was written: allow more time or fewer --points" \
+            if seconds else ""
 
     def __enter__(self):
         if self.seconds:
             import signal
+            import threading
 
             from .errors import TimeoutExpired
 
             def fire(signum, frame):
-                raise TimeoutExpired(f"stopped after --timeout {self.seconds:g} s; nothing was written: allow more "
-                                     f"time or fewer --points")
+                _deadline.fired = self.message
+                raise TimeoutExpired(self.message)
 
             self.old = signal.signal(signal.SIGALRM, fire)
             signal.setitimer(signal.ITIMER_REAL, self.seconds)
+            self.done = threading.Event()
+            threading.Thread(target=self._watchdog, daemon=True).start()
         return self
+
+    def _watchdog(self) -> None:
+        if self.done.wait(self.seconds + self.GRACE_S):
+            return
+        import shutil
+
+        from . import outdir
+
+        for tmp in list(outdir.ACTIVE):
+            shutil.rmtree(tmp, ignore_errors=True)
+        print(f"gafd-cad: error: {self.message}", file=sys.stderr, flush=True)
+        os._exit(int(ExitCode.TIMEOUT))
 
     def __exit__(self, *exc):
         if self.seconds:
             import signal
 
+            self.done.set()
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, self.old)
         return False
@@ -224,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
         print("gafd-cad: interrupted; nothing was written", file=sys.stderr)
         return 130
     except Exception as e:  # noqa: BLE001 - the one place that turns bugs into exit code 1
+        if _deadline.fired:  # the alarm came inside an import or a C call and was re-raised as another type
+            print(f"gafd-cad: error: {_deadline.fired}", file=sys.stderr)
+            return int(ExitCode.TIMEOUT)
         if verbose:
             import traceback
 
@@ -261,6 +287,8 @@ def _main(argv: list[str]) -> int:
         obstacles=tuple(args.obstacle), html=not args.no_html, method=args.method,
     )
     show = not (args.json or args.quiet) and sys.stderr.isatty()
+    from . import design, htmlreport, occ  # noqa: F401 - the heavy imports before the clock starts
+    from .occ import build, mesh, step  # noqa: F401
     with _deadline(args.timeout):
         result = pipeline.run(opts, progress=_bars if show else pipeline._no_progress)
     if args.json:

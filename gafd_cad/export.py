@@ -29,14 +29,10 @@ def to_mount_frame(solid_C, frame_C: np.ndarray):
 
 
 def footprint_mm2(vertices: np.ndarray, triangles: np.ndarray) -> float:
-    """Area of the projection on the plane normal to the approach (C's xy plane), shapely union."""
-    import shapely
+    """Area of the projection on the plane normal to the approach (C's xy plane)."""
+    from .metrics import footprint
 
-    tri = vertices[triangles][:, :, :2]
-    area2 = np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
-    tri = tri[area2 > 1e-12]
-    polys = shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1))
-    return float(shapely.union_all(polys, grid_size=1e-6).area)
+    return float(footprint(vertices, triangles).area)
 
 
 def stl_is_watertight(path: Path) -> tuple[bool, int]:

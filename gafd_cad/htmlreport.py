@@ -68,7 +68,8 @@ def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
                             render.View(direction=(1, -1.3, 0.9), title="the five best grasp sets"))
     if design is not None:
         M = design.pose.matrix_C_to_W()
-        fitems = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 1.0)]
+        # the part half transparent: the tips of an internal grasp sit inside it
+        fitems = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.5)]
         for (params, solid), col in zip(design.fingers, ((0.25, 0.50, 0.85), (0.20, 0.65, 0.50))):
             fv, ff = mesh.shape_mesh(solid, max(0.02, size * 5e-4))
             fitems.append(render.MeshItem(fv @ M[:3, :3].T + M[:3, 3], ff, col, 1.0, True))

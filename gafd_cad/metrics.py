@@ -29,17 +29,14 @@ def contact_points(cloud_C: np.ndarray, finger_solids_C: list, deflection: float
     point-to-triangle distances on a fine tessellation, after a bounding-box prefilter)."""
     import fcl
 
+    from .clash import mesh_object
     from .occ import mesh
 
     out = []
     probe = fcl.CollisionObject(fcl.Sphere(1e-4), fcl.Transform())
     for solid in finger_solids_C:
         V, F = mesh.shape_mesh(solid, deflection)
-        model = fcl.BVHModel()
-        model.beginModel(len(V), len(F))
-        model.addSubModel(V.astype(np.float64), F.astype(np.int32))
-        model.endModel()
-        obj = fcl.CollisionObject(model, fcl.Transform())
+        obj = mesh_object(V, F)
         lo, hi = V.min(axis=0) - 1.0, V.max(axis=0) + 1.0
         near = np.nonzero(np.all((cloud_C >= lo) & (cloud_C <= hi), axis=1))[0]
         hits = []
@@ -80,14 +77,19 @@ def patch_epsilon(points: np.ndarray, outward: np.ndarray, com: np.ndarray, cont
     return float(e) if np.isfinite(e) and e > 0 else 0.0
 
 
-def approach_space(part_nodes_C: np.ndarray, part_tris: np.ndarray, finger_meshes_C: list) -> dict:
+def footprint(V: np.ndarray, F: np.ndarray):
+    """The projection of a triangle mesh on C's xy plane (normal to the approach), as a shapely
+    geometry: the union of its triangles' shadows."""
     import shapely
 
-    def footprint(V, F):
-        tri = V[F][:, :, :2]
-        area2 = np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
-        tri = tri[area2 > 1e-12]
-        return shapely.union_all(shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1)), grid_size=1e-6)
+    tri = V[F][:, :, :2]
+    area2 = np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
+    tri = tri[area2 > 1e-12]
+    return shapely.union_all(shapely.polygons(np.concatenate([tri, tri[:, :1]], axis=1)), grid_size=1e-6)
+
+
+def approach_space(part_nodes_C: np.ndarray, part_tris: np.ndarray, finger_meshes_C: list) -> dict:
+    import shapely
 
     part_fp = footprint(part_nodes_C, part_tris)
     ring = part_fp.buffer(APPROACH_MARGIN_MM).difference(part_fp)

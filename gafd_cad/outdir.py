@@ -16,6 +16,8 @@ from .errors import OutputError
 
 #: a folder holding this file is an earlier gafd-cad result
 MARKER = "report.json"
+#: temporary folders being written now (the --timeout watchdog removes them before it exits)
+ACTIVE: set = set()
 
 
 class OutputFolder:
@@ -49,6 +51,7 @@ class OutputFolder:
         try:
             parent.mkdir(parents=True, exist_ok=True)
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
+            ACTIVE.add(self.tmp)
         except OSError as e:
             raise OutputError(f"cannot create the output folder in {parent} ({e.strerror}); "
                               f"choose a writable folder with -o") from None
@@ -56,6 +59,7 @@ class OutputFolder:
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         assert self.tmp is not None
+        ACTIVE.discard(self.tmp)
         if exc_type is not None:
             shutil.rmtree(self.tmp, ignore_errors=True)
             return False

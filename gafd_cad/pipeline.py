@@ -252,7 +252,9 @@ def _design_stage(opts: Options, arr: Arrangement, pts, inward, sample_idx, tol:
 
         nodes = arr.cloud.mesh_nodes
         candidates = envelope.candidates(nodes, setup, count=opts.max_attempts)
-        opts_for = lambda g: envelope.options_for(g, nodes, setup, dopts)  # noqa: E731
+
+        def opts_for(g: dict) -> layout.DesignOptions:
+            return envelope.options_for(g, nodes, setup, dopts)
     d = design.design(arr, candidates, setup, dopts, opts.max_attempts, tol, progress=progress("design attempts", 0),
                       obstacles=obstacles, opts_for=opts_for)
     pl = payload.check(arr.mass_g, cm.mu, len(d.grasp["contacts"]), arr.gripper, d.grasp["type"],

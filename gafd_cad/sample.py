@@ -119,11 +119,9 @@ def _probe_clear(nodes, tris, points, normals, radius: float, defl: float) -> np
     other part of the mesh (python-fcl, ball shrunk by the mesh's chordal error)."""
     import fcl
 
-    model = fcl.BVHModel()
-    model.beginModel(len(nodes), len(tris))
-    model.addSubModel(nodes.astype(np.float64), tris.astype(np.int32))
-    model.endModel()
-    part_obj = fcl.CollisionObject(model, fcl.Transform())
+    from .clash import mesh_object
+
+    part_obj = mesh_object(nodes, tris)
     gap = max(0.05 * radius, 2.0 * defl)
     ball_obj = fcl.CollisionObject(fcl.Sphere(max(radius - gap, 1e-3)), fcl.Transform())
     req = fcl.CollisionRequest()
