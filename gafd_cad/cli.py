@@ -7,7 +7,9 @@ import argparse
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -197,8 +199,10 @@ class _deadline:
                 _deadline.fired = self.message
                 raise TimeoutExpired(self.message)
 
-            self.old = signal.signal(signal.SIGALRM, fire)
-            signal.setitimer(signal.ITIMER_REAL, self.seconds)
+            self.alarm = hasattr(signal, "setitimer")  # not on Windows: the watchdog alone
+            if self.alarm:
+                self.old = signal.signal(signal.SIGALRM, fire)
+                signal.setitimer(signal.ITIMER_REAL, self.seconds)
             self.done = threading.Event()
             threading.Thread(target=self._watchdog, daemon=True).start()
         return self
@@ -212,7 +216,8 @@ class _deadline:
 
         for tmp in list(outdir.ACTIVE):
             shutil.rmtree(tmp, ignore_errors=True)
-        print(f"gafd-cad: error: {self.message}", file=sys.stderr, flush=True)
+        if _report_once():
+            print(f"gafd-cad: error: {self.message}", file=sys.stderr, flush=True)
         os._exit(int(ExitCode.TIMEOUT))
 
     def __exit__(self, *exc):
@@ -220,8 +225,9 @@ class _deadline:
             import signal
 
             self.done.set()
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, self.old)
+            if self.alarm:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, self.old)
         return False
 
 
@@ -235,20 +241,49 @@ def _setup_logging(verbose: bool, quiet: bool) -> None:
     root.propagate = False
 
 
+_REPORTED: list[int] = []
+_REPORT_LOCK = threading.Lock()
+
+
+def _report_once() -> bool:
+    """True for the first caller only: the error line is printed once, by the main thread or
+    by the --timeout watchdog, whichever gets there first."""
+    with _REPORT_LOCK:
+        if _REPORTED:
+            return False
+        _REPORTED.append(threading.get_ident())
+        return True
+
+
+def _terminate(signum, frame):
+    """SIGTERM unwinds like Ctrl-C, so the temporary output folder is removed."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     verbose = "-v" in argv or "--verbose" in argv
+    _REPORTED.clear()  # main() may run more than once in a process (tests, the macro)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
+    return _guard(lambda: _main(argv), verbose)
+
+
+def _guard(work, verbose: bool) -> int:
+    """Run ``work()`` and turn every way it can end into an exit code and at most one line."""
     try:
-        return _main(argv)
+        return work()
     except GafdError as e:
-        print(f"gafd-cad: error: {e}", file=sys.stderr)
+        if _report_once():
+            print(f"gafd-cad: error: {e}", file=sys.stderr)
         return int(e.exit_code)
     except KeyboardInterrupt:
         print("gafd-cad: interrupted; nothing was written", file=sys.stderr)
         return 130
     except Exception as e:  # noqa: BLE001 - the one place that turns bugs into exit code 1
         if _deadline.fired:  # the alarm came inside an import or a C call and was re-raised as another type
-            print(f"gafd-cad: error: {_deadline.fired}", file=sys.stderr)
+            if _report_once():
+                print(f"gafd-cad: error: {_deadline.fired}", file=sys.stderr)
             return int(ExitCode.TIMEOUT)
         if verbose:
             import traceback
@@ -257,6 +292,120 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gafd-cad: internal error: {e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''} "
               f"(a bug; please report it with the input files, --verbose shows the traceback)", file=sys.stderr)
         return int(ExitCode.INTERNAL)
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this process if its parent dies (PR_SET_PDEATHSIG)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))
+        except (OSError, AttributeError):
+            pass
+
+
+def _supervise(seconds: float, work, verbose: bool) -> int:
+    """``--timeout``'s hard stop: run ``work()`` in a forked child and wait for it.
+
+    OCP keeps the GIL during an OpenCascade call, so neither SIGALRM nor a watchdog thread can
+    stop a boolean that runs for minutes.  The parent only waits: at the deadline plus a grace
+    period it kills the child's process group (the child and the grasp kernel's workers),
+    removes the temporary folders the child announced on a pipe, prints the one line and
+    returns exit code 10.  SIGINT and SIGTERM are passed on to the child, with the same grace;
+    a child killed by a signal (a crash inside OpenCascade) is reported as an internal error.
+    """
+    import select
+    import shutil
+
+    from . import outdir
+
+    read_fd, write_fd = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child does the work, under its own SIGALRM deadline
+        code = int(ExitCode.INTERNAL)
+        try:
+            os.close(read_fd)
+            os.setpgid(0, 0)
+            _die_with_parent()
+            outdir.ANNOUNCE_FD = write_fd
+            code = _guard(work, verbose)
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(code)
+    os.close(write_fd)
+    try:
+        os.setpgid(pid, pid)  # also here, so the group exists before any killpg
+    except OSError:
+        pass
+    announced = bytearray()
+    signalled: list[float] = []
+
+    def forward(signum, frame):
+        signalled.append(time.monotonic())
+        try:
+            os.killpg(pid, signum)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    old = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
+    stop_at = time.monotonic() + seconds + _deadline.GRACE_S
+    why = ""
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            now = time.monotonic()
+            if signalled and now > signalled[0] + _deadline.GRACE_S:
+                why = "interrupted"
+            elif now > stop_at:
+                why = "timeout"
+            if why:
+                try:
+                    os.killpg(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                _, status = os.waitpid(pid, 0)
+                break
+            ready, _, _ = select.select([read_fd], [], [], 0.1)
+            if ready:
+                announced += os.read(read_fd, 65536)
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    while True:  # what the child announced last
+        ready, _, _ = select.select([read_fd], [], [], 0)
+        chunk = os.read(read_fd, 65536) if ready else b""
+        if not chunk:
+            break
+        announced += chunk
+    os.close(read_fd)
+    code = os.waitstatus_to_exitcode(status)
+    if why or code < 0:
+        try:
+            os.killpg(pid, signal.SIGKILL)  # workers left behind by a crash
+        except (ProcessLookupError, PermissionError):
+            pass
+        for line in bytes(announced).splitlines():
+            shutil.rmtree(os.fsdecode(line), ignore_errors=True)
+    if why == "timeout":
+        print(f"gafd-cad: error: {_deadline(seconds).message}", file=sys.stderr, flush=True)
+        return int(ExitCode.TIMEOUT)
+    if why == "interrupted":
+        print("gafd-cad: interrupted; nothing was written", file=sys.stderr, flush=True)
+        return 130
+    if code < 0:
+        name = signal.Signals(-code).name if -code in signal.valid_signals() else str(-code)
+        print(f"gafd-cad: internal error: the run crashed inside a library ({name}); nothing was written "
+              f"(a bug; please report it with the input files)", file=sys.stderr, flush=True)
+        return int(ExitCode.INTERNAL)
+    return code
 
 
 def _main(argv: list[str]) -> int:
@@ -289,12 +438,18 @@ def _main(argv: list[str]) -> int:
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     from . import design, htmlreport, occ  # noqa: F401 - the heavy imports before the clock starts
     from .occ import build, mesh, step  # noqa: F401
-    with _deadline(args.timeout):
-        result = pipeline.run(opts, progress=_bars if show else pipeline._no_progress)
-    if args.json:
-        print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
-    elif not args.quiet:
-        from .report import summary
 
-        print(summary(result.report))
-    return 0
+    def work() -> int:
+        with _deadline(args.timeout):
+            result = pipeline.run(opts, progress=_bars if show else pipeline._no_progress)
+        if args.json:
+            print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
+        elif not args.quiet:
+            from .report import summary
+
+            print(summary(result.report))
+        return 0
+
+    if args.timeout and hasattr(os, "fork") and threading.current_thread() is threading.main_thread():
+        return _supervise(args.timeout, work, args.verbose)
+    return work()

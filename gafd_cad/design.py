@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import clash, layout
-from .errors import NoFeasibleDesign, OccError
+from .errors import NoFeasibleDesign
 from .finger import FingerParams
 from .finger import build as build_finger
+from .occ import OCC_ERRORS
 from .pose import GraspPose, Infeasible, Setup, place
 from .tolerances import TOL, Tolerances
 
@@ -129,6 +130,11 @@ def thinnest_feature(lay: dict, gripper) -> float:
     return float(min(w_t, h_t, t_b, w_b, gripper.plate_thickness_mm))
 
 
+def _first_line(e: BaseException) -> str:
+    lines = str(e).strip().splitlines()
+    return lines[0][:120] if lines else type(e).__name__
+
+
 def try_grasp(grasp: dict, arr, setup: Setup, opts: layout.DesignOptions, tol: Tolerances = TOL,
               obstacles: list | None = None) -> Design:
     """Design fingers for one grasp set; raises Infeasible or returns a Design with clash results."""
@@ -148,8 +154,8 @@ def try_grasp(grasp: dict, arr, setup: Setup, opts: layout.DesignOptions, tol: T
     for params in lay["fingers"]:
         try:
             fingers.append((params, build_finger(params, part_C, grown)))
-        except OccError as e:
-            raise Infeasible(f"{params.name}: {e}") from None
+        except OCC_ERRORS as e:
+            raise Infeasible(f"{params.name}: OpenCascade could not build it ({_first_line(e)})") from None
     d = Design(grasp, pose, lay, fingers, part_C, setup=setup, options=opts)
     step = 0.5 * thinnest_feature(lay, arr.gripper)
     defl = max(0.02, min(0.1, step / 20))

@@ -18,6 +18,17 @@ from .errors import OutputError
 MARKER = "report.json"
 #: temporary folders being written now (the --timeout watchdog removes them before it exits)
 ACTIVE: set = set()
+#: a pipe to the --timeout supervisor: each temporary folder's path is announced on it, so the
+#: supervisor can remove it if it has to kill this process (see ``cli._supervise``)
+ANNOUNCE_FD: int | None = None
+
+
+def _announce(path: Path) -> None:
+    if ANNOUNCE_FD is not None:
+        try:
+            os.write(ANNOUNCE_FD, os.fsencode(str(path)) + b"\n")
+        except OSError:
+            pass
 
 
 class OutputFolder:
@@ -52,6 +63,7 @@ class OutputFolder:
             parent.mkdir(parents=True, exist_ok=True)
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
             ACTIVE.add(self.tmp)
+            _announce(self.tmp)
         except OSError as e:
             raise OutputError(f"cannot create the output folder in {parent} ({e.strerror}); "
                               f"choose a writable folder with -o") from None

@@ -4,13 +4,18 @@ part too big for the gripper, a face-count bomb), determinism, --timeout, valida
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import PARTS, run_cli
+from conftest import CORPUS, PARTS, run_cli
 from gafd_cad.occ import build, step, topo
 
 CUBE = PARTS / "cube_20.step"
@@ -133,6 +138,64 @@ def test_timeout_ends_cleanly(tmp_path):
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--points", "3000", "--timeout", "1")
     one_line_error(r, 10, r"stopped after --timeout 1 s; nothing was written", out)
     assert not list(tmp_path.glob(".o.partial-*"))
+
+
+CAMERA_MOUNT = CORPUS / "dmicroscope__Camera_Mount.step"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not CAMERA_MOUNT.exists(), reason="needs ../shared/corpus")
+def test_timeout_stops_a_long_opencascade_call(tmp_path):
+    """The enveloping block of this part is cut in one BRepAlgoAPI_Cut of several minutes; OCP
+    keeps the GIL meanwhile, so only the supervising parent process can stop it on time."""
+    out = tmp_path / "o"
+    t0 = time.monotonic()
+    r = run_cli(CAMERA_MOUNT, "-o", out, "--method", "envelope", "--no-html", "--max-attempts", "8",
+                "--timeout", "60", timeout=600)
+    elapsed = time.monotonic() - t0
+    one_line_error(r, 10, r"stopped after --timeout 60 s; nothing was written", out)
+    assert elapsed < 60 + 5 + 30, elapsed  # the deadline, the grace, start-up and a noisy machine
+    assert not list(tmp_path.glob(".o.partial-*"))
+
+
+def _start_and_wait_for_partial(tmp_path: Path, *args: str) -> subprocess.Popen:
+    proc = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "-o",
+                             str(tmp_path / "o"), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for _ in range(600):
+        if list(tmp_path.glob(".o.partial-*")):
+            return proc
+        time.sleep(0.1)
+    proc.kill()
+    raise AssertionError("gafd-cad never started writing")
+
+
+def _children(pid: int) -> list[int]:
+    kids = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(k) for k in kids.read_text().split()] if kids.exists() else []
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads the process tree from /proc (Linux)")
+def test_a_killed_run_is_reported_and_leaves_nothing(tmp_path):
+    """The OOM killer or a crash inside OpenCascade ends the worker by a signal: with --timeout
+    the supervising process reports it as an internal error and removes the partial folder."""
+    proc = _start_and_wait_for_partial(tmp_path, "--points", "3000", "--timeout", "600")
+    workers = _children(proc.pid)
+    assert len(workers) == 1, workers
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=120)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert proc.returncode == 1, err
+    assert len(lines) == 1 and "crashed inside a library (SIGKILL); nothing was written" in lines[0], err
+    assert not list(tmp_path.glob(".o.partial-*")) and not (tmp_path / "o").exists()
+
+
+def test_sigterm_during_a_supervised_run_leaves_nothing(tmp_path):
+    proc = _start_and_wait_for_partial(tmp_path, "--points", "3000", "--timeout", "600")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert [ln for ln in err.splitlines() if ln.strip()] == ["gafd-cad: interrupted; nothing was written"]
+    assert not list(tmp_path.glob(".o.partial-*")) and not (tmp_path / "o").exists()
 
 
 def _comparable_json(path: Path) -> dict:
