@@ -175,24 +175,22 @@ def _bars(label: str, total: int):
 
 
 class _deadline:
-    """``--timeout``: SIGALRM raises TimeoutExpired, which unwinds every stage; the temporary
-    output folder is removed on the way out, so nothing half-written stays.  A signal waits
-    for a long OpenCascade call to return to Python: a watchdog thread ends the process (after
-    removing the temporary folders) if the unwinding has not finished a few seconds later."""
+    """``--timeout`` in the process doing the work: SIGALRM raises TimeoutExpired, which unwinds
+    every stage; the temporary output folder is removed on the way out, so nothing
+    half-written stays.  A signal waits for a long OpenCascade call to return to Python, so the
+    hard stop is :func:`_supervise` in a parent process; where there is no fork (Windows) a
+    watchdog thread is the fallback, which can only act when the call releases the GIL."""
 
     GRACE_S = 5.0
     fired: str = ""  # the message, once the deadline has passed
 
-    def __init__(self, seconds: float | None):
+    def __init__(self, seconds: float | None, watchdog: bool = True):
         self.seconds = seconds
-        self.message = f"stopped after --timeout {seconds:g} s; nothing was written: allow more time or fewer --points" \
-            if seconds else ""
+        self.watchdog = watchdog
+        self.message = timeout_message(seconds) if seconds else ""
 
     def __enter__(self):
         if self.seconds:
-            import signal
-            import threading
-
             from .errors import TimeoutExpired
 
             def fire(signum, frame):
@@ -204,7 +202,8 @@ class _deadline:
                 self.old = signal.signal(signal.SIGALRM, fire)
                 signal.setitimer(signal.ITIMER_REAL, self.seconds)
             self.done = threading.Event()
-            threading.Thread(target=self._watchdog, daemon=True).start()
+            if self.watchdog or not self.alarm:
+                threading.Thread(target=self._watchdog, daemon=True).start()
         return self
 
     def _watchdog(self) -> None:
@@ -222,13 +221,15 @@ class _deadline:
 
     def __exit__(self, *exc):
         if self.seconds:
-            import signal
-
             self.done.set()
             if self.alarm:
                 signal.setitimer(signal.ITIMER_REAL, 0)
                 signal.signal(signal.SIGALRM, self.old)
         return False
+
+
+def timeout_message(seconds: float) -> str:
+    return f"stopped after --timeout {seconds:g} s; nothing was written: allow more time or fewer --points"
 
 
 def _setup_logging(verbose: bool, quiet: bool) -> None:
@@ -395,7 +396,7 @@ def _supervise(seconds: float, work, verbose: bool) -> int:
         for line in bytes(announced).splitlines():
             shutil.rmtree(os.fsdecode(line), ignore_errors=True)
     if why == "timeout":
-        print(f"gafd-cad: error: {_deadline(seconds).message}", file=sys.stderr, flush=True)
+        print(f"gafd-cad: error: {timeout_message(seconds)}", file=sys.stderr, flush=True)
         return int(ExitCode.TIMEOUT)
     if why == "interrupted":
         print("gafd-cad: interrupted; nothing was written", file=sys.stderr, flush=True)
@@ -439,8 +440,10 @@ def _main(argv: list[str]) -> int:
     from . import design, htmlreport, occ  # noqa: F401 - the heavy imports before the clock starts
     from .occ import build, mesh, step  # noqa: F401
 
+    supervised = bool(args.timeout) and hasattr(os, "fork") and threading.current_thread() is threading.main_thread()
+
     def work() -> int:
-        with _deadline(args.timeout):
+        with _deadline(args.timeout, watchdog=not supervised):
             result = pipeline.run(opts, progress=_bars if show else pipeline._no_progress)
         if args.json:
             print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
@@ -450,6 +453,6 @@ def _main(argv: list[str]) -> int:
             print(summary(result.report))
         return 0
 
-    if args.timeout and hasattr(os, "fork") and threading.current_thread() is threading.main_thread():
+    if supervised:
         return _supervise(args.timeout, work, args.verbose)
     return work()
