@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +27,17 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 900) -> subpro
     """Run ``python -m gafd_cad`` as a user would (a separate process)."""
     return subprocess.run([sys.executable, "-m", "gafd_cad", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, timeout=timeout)
+
+
+def one_line_error(r: subprocess.CompletedProcess, code: int, pattern: str, out: Path) -> str:
+    """A failed run as the brief wants it: exit ``code``, one line on stderr matching
+    ``pattern``, no traceback, nothing in the output folder. Returns the line."""
+    assert r.returncode == code, (r.returncode, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and re.search(pattern, lines[0]), r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists() or not any(out.iterdir()), "a failed run must leave nothing in the output folder"
+    return lines[0]
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ import shutil
 import pytest
 import yaml
 
-from conftest import PARTS, ROOT, run_cli
+from conftest import PARTS, ROOT, one_line_error, run_cli
 
 BALL = PARTS / "ping_pong_ball.step"
 
@@ -74,14 +74,8 @@ def test_bad_input_one_line_and_exit_code(tmp_path, name, args, code, message):
     _, args, code, message = cases[name]
     out = tmp_path / "out"
     r = run_cli(*args, "-o", out, cwd=tmp_path)
-    assert r.returncode == code, (r.returncode, r.stderr)
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, r.stderr
-    import re
-
-    assert re.search(message, lines[0]), lines[0]
-    assert "Traceback" not in r.stderr and r.stdout == ""
-    assert not out.exists() or not any(out.iterdir()), "a failed run must leave nothing in the output folder"
+    one_line_error(r, code, message, out)
+    assert r.stdout == ""
     assert not list(tmp_path.glob(".out.partial-*")), "the temporary folder must be removed"
     assert not (tmp_path / "pwned").exists()
 

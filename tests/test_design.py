@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import PARTS, run_cli
+from conftest import PARTS, one_line_error, run_cli
+from gafd_cad.config import load_gripper
 from gafd_cad.occ import build, step, topo
 
 
@@ -31,15 +32,25 @@ def test_design_ends_clear_with_the_expected_grasp_type(ball_run, cap_run):
 
 def test_finger_step_reimports_as_one_valid_solid_in_its_mounting_frame(run):
     out, rep, _ = run
+    params = yaml.safe_load((out / "params.yaml").read_text())
     for f in rep["design"]["fingers"]:
         shape = step.read_step(out / f["file"]).shape
         solids = topo.subshapes(shape, "solid")
         assert len(solids) == 1 and topo.is_valid(solids[0])
         vol, _ = topo.volume_props(solids[0])
         assert vol == pytest.approx(f["volume_mm3"], rel=1e-6) and vol > 100
-        box = topo.bbox(solids[0])
+        assert f["valid"]
         # the mounting face lies on z = 0 and the plate behind it fills z in [0, thickness]
-        assert box[0][2] == pytest.approx(0.0, abs=1e-6) or box[0][2] < 0
+        # (for an internal grasp the tips may reach past the mounting face, below the jaw)
+        fp = next(p for p in params["fingers"] if p["name"] == f["name"])
+        frame = np.asarray(fp["mount_frame_C"])
+        lo, hi = np.asarray(fp["plate"]["lo"]), np.asarray(fp["plate"]["hi"])
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        z = (np.linalg.inv(frame) @ corners.T)[2]
+        assert z.min() == pytest.approx(0.0, abs=1e-6)
+        assert z.max() == pytest.approx(load_gripper(params["gripper"]["file"]).plate_thickness_mm, abs=1e-6)
+        box = topo.bbox(solids[0])
+        assert box[0][2] <= 1e-6 and box[1][2] >= z.max() - 1e-6
         names = dict(step.read_step_names(out / f["file"]))
         assert f["name"] in names
 
@@ -67,8 +78,7 @@ def test_fingertip_meets_the_workpiece_at_the_contact(run):
     from OCP.BRepExtrema import BRepExtrema_DistShapeShape
     from OCP.gp import gp_Pnt
 
-    grasp = next(g for g in rep["grasps"] + [None] if g and g["id"] == rep["design"]["grasp_id"]) \
-        if any(g["id"] == rep["design"]["grasp_id"] for g in rep["grasps"]) else None
+    grasp = next((g for g in rep["grasps"] if g["id"] == rep["design"]["grasp_id"]), None)
     params = yaml.safe_load((out / "params.yaml").read_text())
     contacts = [c["position_mm"] for c in params["grasp"]["contacts"]]
     if grasp:
@@ -195,6 +205,5 @@ def test_clash_check_sees_interference_and_containment():
 def test_payload_failure_is_a_clear_error(tmp_path):
     r = run_cli(PARTS / "cube_20.step", "-o", tmp_path / "o", "--part-material", "steel", "--finger-material",
                 "rubber", "--safety-factor", "2000")
-    assert r.returncode == 8, r.stderr
-    assert "cannot hold the part" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    one_line_error(r, 8, "cannot hold the part", tmp_path / "o")
     assert not (tmp_path / "o").exists()

@@ -207,7 +207,8 @@ def test_timeout_stops_gafd_cad(tmp_path):
     errors = [line for line in r.stderr.splitlines() if line.startswith(PREFIX)]
     assert len(errors) == 1 and "did not finish within 0.5 s" in errors[0], r.stderr
     assert not save.exists() and not out.exists()
-    # gafd-cad was interrupted, not orphaned: it removed its partial output folder
+    # nothing half-written is left beside the output folder (gafd-cad removes it on SIGINT; the
+    # macro removes it too, in case gafd-cad had to be killed)
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
 
 

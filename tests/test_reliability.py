@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -15,21 +14,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import CORPUS, PARTS, run_cli
+from conftest import CORPUS, PARTS, one_line_error, run_cli
 from gafd_cad.occ import build, step, topo
 
 CUBE = PARTS / "cube_20.step"
 
 
-def _faces_step(path: Path, faces: list) -> Path:
+def _compound_step(path: Path, shapes: list) -> Path:
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Compound
 
     comp = TopoDS_Compound()
     b = BRep_Builder()
     b.MakeCompound(comp)
-    for f in faces:
-        b.Add(comp, f)
+    for shape in shapes:
+        b.Add(comp, shape)
     step.write_step([step.Component("faces", comp)], path)
     return path
 
@@ -43,16 +42,8 @@ def _scaled_cube(path: Path, size: float) -> Path:
     return path
 
 
-def one_line_error(r, code, pattern, out: Path):
-    assert r.returncode == code, (r.returncode, r.stderr)
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and re.search(pattern, lines[0]), r.stderr
-    assert "Traceback" not in r.stderr
-    assert not out.exists() or not any(out.iterdir())
-
-
 def test_lone_faces_are_sewn_into_a_solid(tmp_path):
-    path = _faces_step(tmp_path / "faces.step", _cube_faces())
+    path = _compound_step(tmp_path / "faces.step", _cube_faces())
     r = run_cli(path, "-o", tmp_path / "o", "--grasp-only", "--json")
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
@@ -61,14 +52,14 @@ def test_lone_faces_are_sewn_into_a_solid(tmp_path):
 
 
 def test_open_shell_is_refused(tmp_path):
-    path = _faces_step(tmp_path / "open.step", _cube_faces()[:5])
+    path = _compound_step(tmp_path / "open.step", _cube_faces()[:5])
     out = tmp_path / "o"
     one_line_error(run_cli(path, "-o", out), 4, r"do not close into a solid .* free edges", out)
 
 
 def test_zero_volume_is_refused(tmp_path):
     f = _cube_faces()[0]
-    path = _faces_step(tmp_path / "flat.step", [f, f.Reversed()])
+    path = _compound_step(tmp_path / "flat.step", [f, f.Reversed()])
     out = tmp_path / "o"
     one_line_error(run_cli(path, "-o", out), 4, r"(zero volume|encloses no volume|do not close)", out)
 
@@ -114,21 +105,15 @@ def test_part_wider_than_the_stroke(tmp_path):
 
 
 def test_tens_of_thousands_of_faces_are_refused_early(tmp_path):
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
-
-    comp = TopoDS_Compound()
-    b = BRep_Builder()
-    b.MakeCompound(comp)
-    unit = build.box([0, 0, 0], [1, 1, 1])
     from gafd_cad.occ.transform import transformed
 
+    unit = build.box([0, 0, 0], [1, 1, 1])
+    boxes = []
     for i in range(3400):  # 20,400 faces
         m = np.eye(4)
         m[:3, 3] = [2.0 * (i % 60), 2.0 * (i // 60), 0.0]
-        b.Add(comp, transformed(unit, m))
-    path = tmp_path / "many.step"
-    step.write_step([step.Component("many", comp)], path)
+        boxes.append(transformed(unit, m))
+    path = _compound_step(tmp_path / "many.step", boxes)
     out = tmp_path / "o"
     one_line_error(run_cli(path, "-o", out, timeout=300), 4, r"20400 faces, more than the 20000", out)
 
@@ -219,11 +204,3 @@ def test_same_inputs_and_seed_give_identical_files(tmp_path):
     assert run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", c, "--seed", "8", "--grasp-only",
                    "--no-html").returncode == 0
     assert (c / "samples.csv").read_bytes() != (a / "samples.csv").read_bytes()
-
-
-def test_outputs_are_validated_solids_without_interference(ball_run):
-    out, rep, _ = ball_run
-    parts = dict(step.read_step_names(out / "assembly.step"))
-    for f in rep["design"]["fingers"]:
-        assert f["valid"]
-        assert build.common_volume(parts[f["name"]], parts["workpiece"]) < 0.01

@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from conftest import PARTS, ROOT, run_cli
+from conftest import PARTS, run_cli
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
