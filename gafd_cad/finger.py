@@ -136,10 +136,10 @@ def tip_shadow(tip: TipParams, tool) -> list:
     return build.shadow_prisms(local, np.array([-tip.beta, 0.0, 0.0]), depth)
 
 
-def build_plate(plate: PlateParams):
+def cut_holes(solid, plate: PlateParams):
+    """The plate's screw and dowel holes (with their counterbores) cut through ``solid``."""
     from .occ import build
 
-    solid = build.box(plate.lo, plate.hi)
     for h in plate.holes:
         axis = np.asarray(h.axis, dtype=float)
         base = np.asarray(h.centre, dtype=float) - axis * 0.5
@@ -147,7 +147,13 @@ def build_plate(plate: PlateParams):
         if h.counterbore_diameter > 0 and h.counterbore_depth > 0:
             top = np.asarray(h.centre, dtype=float) + axis * (h.depth - h.counterbore_depth)
             solid = build.cut(solid, build.cylinder(top, axis, h.counterbore_diameter / 2, h.counterbore_depth + 0.5))
-    return build.single_solid(solid, "mounting plate")
+    return solid
+
+
+def build_plate(plate: PlateParams):
+    from .occ import build
+
+    return build.single_solid(cut_holes(build.box(plate.lo, plate.hi), plate), "mounting plate")
 
 
 def build_body(body: BodyParams):
@@ -186,12 +192,8 @@ def build(params: FingerParams, part_C, part_grown_C=None):
     keep = max(holding or pieces, key=lambda s: topo.volume_props(s)[0])
     if params.tips and not any(_touches(keep, t) for t in params.tips):
         raise OccError(f"{params.name}: the workpiece cuts the fingertip off the body")
-    # the plate's holes again: the body or a tip may have grown over them
-    for h in params.plate.holes:
-        axis = np.asarray(h.axis, dtype=float)
-        base = np.asarray(h.centre, dtype=float) - axis * 0.5
-        keep = b.cut(keep, b.cylinder(base, axis, h.diameter / 2, h.depth + 1.0))
-    return b.single_solid(keep, params.name)
+    # the plate's holes again: the body or a tip may have grown over them (or their counterbores)
+    return b.single_solid(cut_holes(keep, params.plate), params.name)
 
 
 def _touches(solid, tip: TipParams) -> bool:
