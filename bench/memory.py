@@ -12,7 +12,6 @@ peak resident set of that child and of its largest grandchild (the kernel's work
 from __future__ import annotations
 
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -56,7 +55,7 @@ def largest() -> list[Path]:
 
 def main() -> None:
     parts = [Path(a) for a in sys.argv[1:]] or largest()
-    print(f"| part | MB | exit | main peak MB | largest worker MB | peak / 2 GB | seconds |")
+    print("| part | MB | exit | main peak MB | largest worker MB | peak / 2 GB | seconds |")
     print("|---|---|---|---|---|---|---|")
     for part in parts:
         with tempfile.TemporaryDirectory() as tmp:

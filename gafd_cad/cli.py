@@ -242,18 +242,17 @@ def _setup_logging(verbose: bool, quiet: bool) -> None:
     root.propagate = False
 
 
-_REPORTED: list[int] = []
 _REPORT_LOCK = threading.Lock()
+_reported = False
 
 
 def _report_once() -> bool:
     """True for the first caller only: the error line is printed once, by the main thread or
-    by the --timeout watchdog, whichever gets there first."""
+    by the --timeout watchdog thread, whichever gets there first."""
+    global _reported
     with _REPORT_LOCK:
-        if _REPORTED:
-            return False
-        _REPORTED.append(threading.get_ident())
-        return True
+        first, _reported = not _reported, True
+        return first
 
 
 def _terminate(signum, frame):
@@ -264,7 +263,8 @@ def _terminate(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     verbose = "-v" in argv or "--verbose" in argv
-    _REPORTED.clear()  # main() may run more than once in a process (tests, the macro)
+    global _reported
+    _reported, _deadline.fired = False, ""  # a run's own state, in case main() runs again in-process
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     return _guard(lambda: _main(argv), verbose)

@@ -16,7 +16,6 @@ import numpy as np
 
 from . import clash, layout
 from .errors import NoFeasibleDesign
-from .finger import FingerParams
 from .finger import build as build_finger
 from .occ import OCC_ERRORS
 from .pose import GraspPose, Infeasible, Setup, place

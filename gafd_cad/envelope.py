@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .grasp.wrench import tangents
 from .layout import DesignOptions
 from .pose import Setup
 
@@ -25,9 +26,8 @@ def candidates(nodes_W: np.ndarray, setup: Setup, count: int = 12) -> list[dict]
     """Pseudo grasp sets: the two outermost points of the part along each trial closing axis,
     narrowest axis first, in the report's grasp format (``ENV-<angle>``)."""
     a = setup.approach_from
-    e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(a, e1)
+    t1, t2 = tangents(a)  # the reference's tangent convention, as for the friction cones
+    e1, e2 = t1[0], t2[0]
     rows = []
     centre = 0.5 * (nodes_W.min(axis=0) + nodes_W.max(axis=0))
     for ang in np.arange(0.0, 180.0, ANGLE_STEP_DEG):

@@ -15,6 +15,7 @@ import yaml
 from . import __version__
 from .errors import OccError
 from .outdir import inside
+from .tolerances import TOL
 
 FINGER_RGB = {1: (0.20, 0.45, 0.80), 2: (0.15, 0.60, 0.45)}
 PART_RGB = (0.95, 0.62, 0.20)
@@ -82,7 +83,8 @@ def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str,
     return vol
 
 
-def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str, tol_mm3: float = 0.01) -> list[dict]:
+def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str,
+                  tol_mm3: float = TOL.clash_volume_mm3) -> list[dict]:
     from .occ import build, mesh, topo
 
     out = []

@@ -26,12 +26,6 @@ def _png(scene: render.Scene, view: render.View, size=(760, 560)) -> str:
         return "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii")
 
 
-def _views_for(points: np.ndarray):
-    """Iso, front and top views looking at the given points' centre."""
-    c = points.mean(axis=0)
-    return c, {k: v for k, v in render.STANDARD_VIEWS.items() if k in ("iso", "front", "top")}
-
-
 def _centred(items, c):
     out = []
     for it in items:
@@ -58,7 +52,7 @@ def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
     items = [part_item, render.PointsItem(pts, (0.1, 0.3, 0.9), size * 0.08, nrm, size * 0.06)]
     out["samples"] = _png(render.Scene(_centred(items, c)),
                           render.View(direction=(1, -1.3, 0.9), title=f"{len(pts)} sampled points and normals"))
-    segs, items = [], [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.35)]
+    items = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.35)]
     for g, col in zip(report["grasps"][:5], SET_COLOURS):
         P = np.array([x["position_mm"] for x in g["contacts"]])
         seg = np.array([[P[i], P[(i + 1) % len(P)]] for i in range(len(P) if len(P) > 2 else 1)])

@@ -252,7 +252,7 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
     if rng[0] > rng[1]:
         raise Infeasible(f"the fingers need {delta:.1f} mm of opening to pass the part and {reserve:.1f} mm to "
                          f"squeeze; the jaw's stroke of {gripper.stroke_per_jaw_mm:g} mm is too short")
-    offs = {k: _attach_offset(gripper, p["sigma"], p["x_v"]) for k, p in per_jaw.items()}
+    offs = {k: _attach_offset(gripper, p["sigma"], p["x_v"], t_b) for k, p in per_jaw.items()}
     ideal = [p["sigma"] * (p["x_v"] - offs[k]) for k, p in per_jaw.items()]
     s_g = float(np.clip(np.mean(ideal), *rng))
     s_a = s_hi if ext else max(s_lo, s_g - delta - gap)
@@ -265,7 +265,7 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
         sigma = p["sigma"]
         plate, frame, exit_pt, holes = _plate(gripper, sigma, s_g, h, offs[k])
         path = _route(exit_pt, p, mesh, t_b, w_b, gap)
-        body = BodyParams(path=path, y=p["yb"], thickness=t_b, width=w_b, bend_radius=max(t_b, 3.0))
+        body = BodyParams(path=path, y=p["yb"], thickness=t_b, width=w_b, bend_radius=_bend(t_b))
         fingers.append(FingerParams(name=names[k - 1], jaw=k, tips=p["tips"], body=body,
                                     plate=PlateParams(lo=plate[0].tolist(), hi=plate[1].tolist(), holes=holes),
                                     mount_frame_C=frame.tolist(), bridges=p["bridges"]))
@@ -283,15 +283,14 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
                 tip=(w_t, h_t, d_in), section=(t_b, w_b), gap_mm=gap)
 
 
-def _attach_offset(g: Gripper, sigma: float, x_v: float) -> float:
+def _attach_offset(g: Gripper, sigma: float, x_v: float, t: float) -> float:
     """Where along the closing axis (C's x) the body leaves the plate, relative to the jaw's
     face centre.  A closing mount: the plate's mid-thickness.  An approach mount: the point
-    nearest the face centre whose body section clears the screw heads and dowels, on the
-    tip's side when there is a choice."""
+    nearest the face centre whose body section (thickness ``t``) clears the screw heads and
+    dowels, on the tip's side when there is a choice."""
     jaw = g.jaw
     if jaw.mount == "closing":
         return -sigma * g.plate_thickness_mm / 2
-    t = max(5.0, 0.5 * jaw.face_size_mm[0])
     half = jaw.face_size_mm[0] / 2 - t / 2
     blocked = []
     for pat in (g.screws, g.dowels):

@@ -85,7 +85,7 @@ def load_part(path: Path, solid: int | None = None, tol: Tolerances = TOL) -> Pa
 
     ``solid`` is the 1-based solid number when the file holds several.
     """
-    from .occ import heal, step, topo
+    from .occ import step, topo
 
     path = Path(path).resolve()
     check_step_file(path)

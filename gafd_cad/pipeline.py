@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -176,8 +176,6 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = _no_pr
     # seconds are not part of the result: they go to timings_s, which a comparison leaves aside
     for key in [k for k in syn.stats if k.endswith("_s")]:
         timings[f"grasp_{key[:-2]}"] = syn.stats[key]
-    if "kernel_stats" in rep["synthesis"]:
-        rep["synthesis"]["kernel_stats"] = {k: v for k, v in syn.stats.items() if not k.endswith("_s")}
     with folder as tmp:
         t = time.perf_counter()
         log.info("writing the results")
@@ -404,7 +402,7 @@ def build_report(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: s
             "sets_total": syn.sets_total, "sampled": syn.sampled, "budget": syn.budget,
             "force_closure_sets": syn.force_closure_sets, "force_closure_by_type": syn.force_closure_by_type,
             "grasp_filter": syn.grasp_filter, "kernel": syn.kernel, "hulls": syn.hulls,
-            **({"kernel_stats": syn.stats} if syn.stats else {}),
+            **({"kernel_stats": {k: v for k, v in syn.stats.items() if not k.endswith("_s")}} if syn.stats else {}),
         },
         "grasps": grasps,
         "warnings": [],

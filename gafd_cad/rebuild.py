@@ -40,7 +40,6 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
         origin = np.array(doc["pose"]["origin_W_mm"], dtype=float)
         part_file = Path(doc["part"]["file"])
         solid_index = int(doc["part"].get("solid", 1))
-        density = None
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"{params_path}: malformed finger parameters ({e.__class__.__name__}: {e}); "
                           f"start again from a params.yaml that gafd-cad wrote") from None

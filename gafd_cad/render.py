@@ -198,28 +198,3 @@ def _lines_actor(vtk, segments, rgb, width):
     a.GetProperty().SetColor(*rgb)
     a.GetProperty().SetLineWidth(width)
     return a
-
-
-def design_scene(assembly_path: Path, with_gripper: bool = False, deflection: float = 0.1) -> Scene:
-    """The workpiece and fingers (and the jaws and housing) of an assembly.step, in W."""
-    from .occ import mesh, step
-
-    colours = {"workpiece": ((0.95, 0.62, 0.20), 1.0, False), "finger_1": ((0.25, 0.50, 0.85), 1.0, True),
-               "finger_2": ((0.20, 0.65, 0.50), 1.0, True), "jaw_1": ((0.55, 0.55, 0.58), 0.35, False),
-               "jaw_2": ((0.55, 0.55, 0.58), 0.35, False), "housing": ((0.35, 0.36, 0.40), 0.2, False)}
-    items = []
-    for name, shape in step.read_step_names(assembly_path):
-        if name not in colours or (not with_gripper and name in ("jaw_1", "jaw_2", "housing")):
-            continue
-        V, F = mesh.shape_mesh(shape, deflection if name != "housing" else 1.0)
-        rgb, alpha, edges = colours[name]
-        items.append(MeshItem(V, F, rgb, alpha, edges))
-    return Scene(items)
-
-
-STANDARD_VIEWS = {
-    "iso": View(direction=(1.0, -1.3, 0.9), up=(0, 0, 1), title="isometric"),
-    "front": View(direction=(0.0, -1.0, 0.0), up=(0, 0, 1), title="front (looking along +y)"),
-    "side": View(direction=(1.0, 0.0, 0.0), up=(0, 0, 1), title="side (looking along -x)"),
-    "top": View(direction=(0.0, 0.0, 1.0), up=(0, 1, 0), title="top (looking down the approach)"),
-}

@@ -24,10 +24,6 @@ def versions() -> dict:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             out[dist] = None
-    try:
-        from OCP.Standard import Standard_Version  # noqa: F401  (not exposed in every build)
-    except ImportError:
-        pass
     return out
 
 

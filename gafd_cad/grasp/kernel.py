@@ -38,6 +38,7 @@ from scipy.spatial import ConvexHull
 
 from ..tolerances import TOL, Tolerances
 from . import quality, sets
+from .wrench import SOFT_LATITUDES
 from .wrench import soft_samples, tangents
 
 #: margin (cosine of the spherical cap radius) below which a decision goes to qhull
@@ -112,14 +113,14 @@ def soft_pair_fc(P: np.ndarray, N: np.ndarray, T1: np.ndarray, T2: np.ndarray, i
     decided = ~possible
     fc = np.zeros(len(i), dtype=bool)
     # sufficient: the pure squeeze along the contact line lies strictly inside both cones (the
-    # limit polytope's section at zero torsion is the regular octagon of the equator samples)
+    # limit polytope's section at zero torsion is the regular polygon of the equator samples)
     # the octagon holds the disc of radius cos(pi/8): |q| = tan(angle to the normal) / mu
-    r_in = np.cos(np.pi / 8) - SQUEEZE_MARGIN
+    r_in = np.cos(np.pi / EQUATOR_SIDES) - SQUEEZE_MARGIN
     c_disc = 1.0 / np.sqrt(1.0 + (mu * r_in) ** 2)
     sq = possible & (np.minimum(np.abs(c1), np.abs(c2)) > c_disc) & (np.sign(c1) == np.sign(c2))
     rest = np.nonzero(possible & ~sq)[0]
     if len(rest):
-        sq[rest] = _squeeze_inside(N, T1, T2, i[rest], j[rest], dh[rest], c1[rest], c2[rest], mu)
+        sq[rest] = _squeeze_inside(N, T1, T2, i[rest], j[rest], dh[rest], c1[rest], c2[rest], mu, r_in)
     fc[sq] = True
     decided[sq] = True
     idx = np.nonzero(possible & ~sq)[0]
@@ -137,14 +138,17 @@ def soft_pair_fc(P: np.ndarray, N: np.ndarray, T1: np.ndarray, T2: np.ndarray, i
 
 #: how far inside the octagon the squeeze must be for the shortcut (the rest is decided exactly)
 SQUEEZE_MARGIN = 1e-4
+#: the equator of the soft limit surface's samples (wrench.soft_samples: longitudes 2 pi k / n)
+EQUATOR_SIDES = dict(SOFT_LATITUDES)[0.0]
 
 
-def _squeeze_inside(N, T1, T2, i, j, dh, c1, c2, mu) -> np.ndarray:
+def _squeeze_inside(N, T1, T2, i, j, dh, c1, c2, mu, limit: float) -> np.ndarray:
+    """The squeeze inside both octagons' facets (normals between the equator samples), by ``limit``."""
     sgn = np.sign(c1)
     ok = (c1 * sgn > 0) & (c2 * sgn > 0)
-    k = np.arange(8)
-    nu = np.column_stack([np.cos(2 * np.pi * (k + 0.5) / 8), np.sin(2 * np.pi * (k + 0.5) / 8)])
-    limit = np.cos(np.pi / 8) - SQUEEZE_MARGIN
+    k = np.arange(EQUATOR_SIDES)
+    th = 2 * np.pi * (k + 0.5) / EQUATOR_SIDES
+    nu = np.column_stack([np.cos(th), np.sin(th)])
     for n_idx, f_sign, cn in ((i, 1.0, c1), (j, -1.0, c2)):
         f = (f_sign * sgn)[:, None] * dh  # the squeeze force at this contact
         xn = np.abs(cn)

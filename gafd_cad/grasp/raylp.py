@@ -52,7 +52,6 @@ def _ray_once(W: np.ndarray, u: np.ndarray, rng):
     xB = np.abs(b)
     cB = np.full((s, 6), BIG_M)
     active = np.ones(s, dtype=bool)
-    rows = np.arange(s)
     for _ in range(MAX_ITER):
         idx = np.nonzero(active)[0]
         if len(idx) == 0:

@@ -23,7 +23,7 @@ from OCP.GeomAbs import GeomAbs_Intersection
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
 from OCP.StlAPI import StlAPI_Writer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
-from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_ListOfShape
 
@@ -126,9 +126,8 @@ def chamfer_box_edges(solid, lines: list[tuple[np.ndarray, np.ndarray]], distanc
 
 def _edge_ends(e):
     from OCP.BRep import BRep_Tool
-    from OCP.TopExp import TopExp as TE
 
-    v1, v2 = TE.FirstVertex_s(e), TE.LastVertex_s(e)
+    v1, v2 = TopExp.FirstVertex_s(e), TopExp.LastVertex_s(e)
     p1, p2 = BRep_Tool.Pnt_s(v1), BRep_Tool.Pnt_s(v2)
     return np.array([p1.X(), p1.Y(), p1.Z()]), np.array([p2.X(), p2.Y(), p2.Z()])
 
@@ -321,12 +320,3 @@ def write_stl(shape, path: Path, deflection: float) -> None:
     w.ASCIIMode = False
     if not w.Write(shape, os.fspath(path)):
         raise OccError(f"STL export of {Path(path).name} failed")
-
-
-def faces_count(shape) -> int:
-    n = 0
-    exp = TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        n += 1
-        exp.Next()
-    return n
