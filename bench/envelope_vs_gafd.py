@@ -6,7 +6,7 @@ the shared corpus, with the same gripper, materials and clash check.
     python bench/envelope_vs_gafd.py --out DIR --gripper robotiq_2f85
 
 Each method runs as a user would run it (``gafd-cad PART --method M --json``).  The metrics
-come from report.json's ``design.metrics`` (see gafd_cad/metrics.py for their definitions):
+come from report.json's ``design.metrics`` (see gafd_cad/design/metrics.py for their definitions):
 total finger volume and mass, footprint on the plane normal to the approach, approach space
 (free floor in a 20 mm ring around the part), epsilon over the contact patch points, form or
 force closure, and the required grip force.  Ratios are envelope / gafd.

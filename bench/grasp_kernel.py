@@ -33,9 +33,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from gafd_cad import pipeline  # noqa: E402
+from gafd_cad.arrange import arrange  # noqa: E402
+from gafd_cad.arrange.sample import select_points  # noqa: E402
 from gafd_cad.grasp import quality, sets, synthesis  # noqa: E402
-from gafd_cad.sample import select_points  # noqa: E402
+from gafd_cad.options import Options  # noqa: E402
 
 
 def machine() -> str:
@@ -70,8 +71,8 @@ def naive_rate(blocks: np.ndarray, n: int, k: int, rng, seconds: float = 6.0) ->
 
 
 def run(part: Path, n: int, finger: str | None, workers: int, top_k: int, brute_limit: int) -> dict:
-    opts = pipeline.Options(part=part, points=n, finger_material=finger, top_k=top_k)
-    arr = pipeline.arrange(opts)
+    opts = Options(part=part, points=n, finger_material=finger, top_k=top_k)
+    arr = arrange(opts)
     rng = np.random.default_rng(0)
     idx = select_points(arr.cloud, n, rng)
     P, N = arr.cloud.points[idx], -arr.cloud.normals[idx]

@@ -1,13 +1,14 @@
 """gafd-cad: Generic Automated Finger Design for parallel-jaw grippers, on OpenCascade.
 
-Stages, in the order the data flows (seed Fig. 2):
+Stages, one package each, in the order the data flows (seed Fig. 2):
 
-``load``      STEP -> healed solid (mm), mass properties            (data arrangement)
-``sample``    solid -> point cloud with exact outward normals       (data arrangement)
-``contact``   materials -> mu, contact model, minimum contacts      (data arrangement)
-``grasp``     points -> force-closure sets ranked by epsilon        (grasp)
-``design``    best set -> fingertips, bodies, clash check, retry    (finger design)
-``export``    STEP / STL / YAML / reports                           (output)
+``arrange``   STEP -> healed solid (mm), point cloud with exact normals; materials -> mu,
+              contact model, minimum contacts; gripper template        -> Arrangement
+``grasp``     points -> force-closure sets ranked by epsilon           -> Synthesis, GraspCandidate
+``design``    best realisable set -> fingertips, bodies, clash check, retry  -> Design
+``output``    STEP / STL / params.yaml / clash report / report.json / report.html
+
+No stage imports a later one; only ``occ`` imports OpenCascade.
 
 :func:`gafd_cad.pipeline.run` is the one orchestrator the CLI, the FreeCAD macro's
 subprocess and the tests go through.

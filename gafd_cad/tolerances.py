@@ -1,8 +1,10 @@
-"""Every tolerance gafd-cad uses, in one frozen dataclass.
+"""Every tolerance and design rule gafd-cad uses, in two frozen dataclasses.
 
-Lengths are in mm, volumes in mm^3, angles in degrees unless the name says otherwise.
-Pass a modified copy (``dataclasses.replace(TOL, ...)``) where a caller needs other values;
-no module keeps bare epsilons of its own.
+``Tolerances`` are numerical: when two numbers count as equal, a set as flat, a solid as
+touching.  ``DesignRules`` are engineering choices: how far a contact must stay from an edge,
+how a jaw must press, how a finger is sized.  Lengths are in mm, volumes in mm^3, angles in
+degrees unless the name says otherwise.  Pass a modified copy (``dataclasses.replace(TOL,
+...)``) where a caller needs other values; no module keeps bare epsilons of its own.
 """
 
 from __future__ import annotations
@@ -26,20 +28,91 @@ class Tolerances:
     mesh_rel_deflection: float = 2e-3
     #: angular mesh deflection (radians)
     mesh_angular_rad: float = 0.35
+    #: angular deflection of the STL a user prints (radians): a little finer than the analysis mesh
+    stl_angular_rad: float = 0.3
+    #: linear deflection of the STL (mm): finer than any printer's resolution
+    stl_deflection_mm: float = 0.02
     #: an edge whose adjacent faces meet at more than this angle is sharp: no contact there (deg)
     sharp_edge_deg: float = 10.0
     #: relative rank tolerance of a wrench matrix (times its largest singular value)
     rank_rel: float = 1e-9
     #: force closure needs epsilon above this times the largest wrench norm
     epsilon_rel: float = 1e-9
-    #: two grasp epsilons closer than this (relative) are ties, broken by set id
+    #: two grasp epsilons closer than this (relative to the larger) are ties, broken by set id
     epsilon_tie_rel: float = 1e-12
     #: interference volume above which a finger clashes (mm^3)
     clash_volume_mm3: float = 1e-2
+    #: a distance measured on tessellations counts as the gap when within this (mm): the exact
+    #: B-rep distance then decides
+    gap_slack_mm: float = 1e-6
     #: boolean fuzzy value for touching faces (mm)
     boolean_fuzzy_mm: float = 1e-5
     #: approach direction must be this close to perpendicular to the closing axis (deg)
     approach_perp_deg: float = 15.0
 
 
+@dataclass(frozen=True)
+class DesignRules:
+    """Engineering rules of the design stage, each with the reason it has its value."""
+
+    #: a fingertip coming from the approach side cannot reach far under the part: no contact on
+    #: a surface facing away from the approach by more than this (deg)
+    undercut_deg: float = 20.0
+    #: the jaw must press each contact: the cosine between its inward normal and the jaw's push
+    #: is at least this (below, the force is nearly perpendicular to the jaw motion)
+    min_push_cos: float = 0.2
+    #: a contact this close to the table (mm) leaves no room for the fingertip below it
+    min_contact_above_table_mm: float = 0.5
+    #: the point cloud holds at least this many points ...
+    cloud_min_points: int = 10000
+    #: ... and this many per requested sample point (so samples are drawn from a dense cloud)
+    cloud_per_sample: int = 4
+    #: the largest --points accepted (the cloud then holds cloud_per_sample times as many)
+    max_points: int = 50000
+    #: contacts keep this fraction of the patch radius from sharp edges (the patch stays on one
+    #: face) ...
+    edge_clearance_patch_fraction: float = 0.5
+    #: ... but at most this fraction of the part's smallest size (a 3 mm nut's rim) ...
+    edge_clearance_size_fraction: float = 0.1
+    #: ... and at least this (mm)
+    edge_clearance_min_mm: float = 0.25
+    #: the probe ball that must touch a contact from outside has at least this radius (mm)
+    probe_min_radius_mm: float = 1.0
+    #: stroke kept in hand beyond the grasp, the jaws must still squeeze (mm) ...
+    jaw_reserve_mm: float = 1.0
+    #: ... or this fraction of the stroke, whichever is more
+    jaw_reserve_fraction: float = 0.02
+    #: the clash check's step is at most this fraction of the thinnest finger feature (the
+    #: reference's rule: half of it)
+    clash_step_fraction: float = 0.5
+    #: the clash scene's tessellation: deflection per step of the motion, within [min, max] (mm)
+    scene_deflection_per_step: float = 1.0 / 20.0
+    scene_deflection_min_mm: float = 0.02
+    scene_deflection_max_mm: float = 0.1
+    #: obstacles are meshed no finer than this (mm): they only need to be seen, not measured
+    obstacle_deflection_min_mm: float = 0.1
+    #: a short stroke makes the imprint shallower, down to this depth (mm) ...
+    min_imprint_depth_mm: float = 0.5
+    #: ... then the tips narrower, down to this width (mm)
+    min_tip_width_mm: float = 4.0
+    #: the default tip width is this fraction of the part's median size, within [min, max] (mm)
+    tip_size_fraction: float = 0.3
+    tip_width_min_mm: float = 6.0
+    tip_width_max_mm: float = 16.0
+    #: the default imprint depth is this fraction of the part's median size, within [min, max]
+    tip_depth_fraction: float = 0.1
+    tip_depth_min_mm: float = 2.0
+    tip_depth_max_mm: float = 5.0
+    #: an approach-mount finger body is at least this thick (mm), or this fraction of the jaw face
+    body_min_thickness_mm: float = 5.0
+    body_face_fraction: float = 0.5
+    #: the body is at least this wide (mm)
+    body_min_width_mm: float = 8.0
+    #: the body's bend radius is its thickness, at least this (mm)
+    min_bend_radius_mm: float = 3.0
+    #: the first straight run below the plate, in bend radii (a 90 deg bend needs 1 / 0.45 of it)
+    leg_drop_bends: float = 2.3
+
+
 TOL = Tolerances()
+RULES = DesignRules()

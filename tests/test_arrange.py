@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import PARTS
-from gafd_cad import config, contact
+
+from gafd_cad.arrange import contact
+from gafd_cad.arrange.load import load_part
+from gafd_cad.arrange.materials import load_materials
+from gafd_cad.arrange.sample import build_cloud, select_points, torque_length
 from gafd_cad.errors import GeometryError
-from gafd_cad.load import load_part
 from gafd_cad.occ import topo
-from gafd_cad.sample import build_cloud, select_points, torque_length
 
 
 @pytest.fixture(scope="module")
@@ -91,8 +92,9 @@ def test_cap_inner_walls_are_reachable(cap):
 
 
 def test_two_solids_need_a_choice(tmp_path):
-    from gafd_cad.occ.step import Component, write_step
     import cadquery as cq
+
+    from gafd_cad.occ.step import Component, write_step
 
     a = cq.Solid.makeBox(10, 10, 10)
     b = cq.Solid.makeSphere(5, pnt=cq.Vector(30, 0, 0), angleDegrees1=-90, angleDegrees2=90)
@@ -122,7 +124,7 @@ def test_inch_step_is_converted_to_mm(tmp_path):
 
 
 def test_seed_materials_give_the_soft_finger_with_two_contacts():
-    mats = config.load_materials()
+    mats = load_materials()
     cm = contact.choose(mats.get("rubber", "finger"), mats.get("abs", "part"), mats, 20.0)
     assert (cm.model, cm.mu, cm.min_contacts) == ("soft_finger", 0.6, 2)
     assert cm.torsion_lever_mm == pytest.approx(8 / 15 * 3.0)

@@ -9,7 +9,6 @@ import shutil
 
 import pytest
 import yaml
-
 from conftest import PARTS, ROOT, one_line_error, run_cli
 
 BALL = PARTS / "ping_pong_ball.step"

@@ -9,17 +9,20 @@ import jsonschema
 import pytest
 import yaml
 
-from gafd_cad import config
+from gafd_cad.arrange import gripper as config
+from gafd_cad.arrange.materials import load_materials
+from gafd_cad.arrange.yamlio import templates_dir
 from gafd_cad.errors import ConfigError
+from gafd_cad.options import DEFAULT_GRIPPER
 
-TEMPLATES = config.templates_dir()
+TEMPLATES = templates_dir()
 GRIPPERS = sorted((TEMPLATES / "grippers").glob("*.yaml"))
 
 
 def test_the_library_has_the_required_grippers():
     names = {p.stem for p in GRIPPERS}
     assert {"robotiq_2f85", "onrobot_rg2", "schunk_pgn_plus_p_80", "franka_hand"} <= names
-    assert config.DEFAULT_GRIPPER in names
+    assert DEFAULT_GRIPPER in names
 
 
 @pytest.mark.parametrize("path", GRIPPERS, ids=lambda p: p.stem)
@@ -29,7 +32,7 @@ def test_every_template_validates_and_loads(path):
     g = config.load_gripper(path)
     assert g.stroke_per_jaw_mm == pytest.approx(g.jaw.position_open_mm - g.jaw.position_closed_mm)
     assert g.grip_force_max_n >= g.grip_force_min_n > 0
-    assert g.default_finger_material in config.load_materials().materials
+    assert g.default_finger_material in load_materials().materials
     # unverified figures are marked in the file, both as a list and as comments
     text = path.read_text()
     assert g.unverified and "unverified" in text.lower()
@@ -49,7 +52,7 @@ def test_published_figures_match_the_reference():
 
 
 def test_materials_table_has_the_seed_pair():
-    m = config.load_materials()
+    m = load_materials()
     assert m.friction_for("rubber", "abs").mu == 0.6
     assert m.friction_for("abs", "rubber").mu == 0.6  # either order
     assert m.get("rubber", "finger").compliant and not m.get("aluminium", "finger").compliant
@@ -58,7 +61,7 @@ def test_materials_table_has_the_seed_pair():
 
 def test_unknown_material_suggests_the_closest_name():
     with pytest.raises(ConfigError, match=r"unknown finger material 'rubbr'; did you mean 'rubber'"):
-        config.load_materials().get("rubbr", "finger")
+        load_materials().get("rubbr", "finger")
 
 
 def base_gripper() -> dict:

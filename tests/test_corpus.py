@@ -9,7 +9,6 @@ import csv
 import json
 
 import pytest
-
 from conftest import CORPUS, corpus_files, run_cli
 
 pytestmark = [pytest.mark.slow,
@@ -20,8 +19,8 @@ DOCUMENTED = {0, 2, 3, 4, 5, 6, 7, 8, 9, 10}
 
 @pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
 def test_corpus_file_gives_fingers_or_one_line_of_reason(path, tmp_path):
-    from gafd_cad.export import stl_is_watertight
     from gafd_cad.occ import build, step, topo
+    from gafd_cad.output.export import stl_is_watertight
 
     out = tmp_path / "out"
     r = run_cli(path, "-o", out)

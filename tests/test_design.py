@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 import yaml
-
 from conftest import PARTS, one_line_error, run_cli
-from gafd_cad.config import load_gripper
+
+from gafd_cad.arrange.gripper import load_gripper
 from gafd_cad.occ import build, step, topo
 
 
@@ -115,7 +115,7 @@ def test_finger_length_within_the_gripper_maximum(run):
 
 
 def test_stl_is_watertight_in_mm(run):
-    from gafd_cad.export import stl_is_watertight
+    from gafd_cad.output.export import stl_is_watertight
 
     out, rep, _ = run
     for f in rep["design"]["fingers"]:
@@ -179,16 +179,14 @@ def test_deliberate_clash_is_detected_and_the_next_set_tried(tmp_path, ball_run)
 
 def test_clash_check_sees_interference_and_containment():
     """The broad phase plus containment, confirmed by the exact boolean, on real solids."""
-    from gafd_cad import clash as cl
-    from gafd_cad.occ import mesh
+    from gafd_cad.design import clash as cl
 
     big = build.box([0, 0, 0], [20, 20, 20])
     inner = build.box([5, 5, 5], [8, 8, 8])  # wholly inside: fcl sees no triangle crossing
     beside = build.box([19, 5, 5], [25, 8, 8])  # 1 x 3 x 3 = 9 mm3 inside
-    solids = []
-    for name, shape, moves in (("workpiece", big, "static"), ("finger_1", inner, "jaw1"), ("finger_2", beside, "jaw2")):
-        V, F = mesh.shape_mesh(shape, 0.1)
-        solids.append(cl.Solid(name, "x", moves, shape, V, F))
+    solids = [cl.mesh_solid(name, "x", moves, shape, 0.1)
+              for name, shape, moves in (("workpiece", big, "static"), ("finger_1", inner, "jaw1"),
+                                         ("finger_2", beside, "jaw2"))]
     scene = cl.Scene(solids, jaw_grasp_mm=10.0)
     pose = [cl.Pose("grasp pose", "grasp", 0.0, 10.0)]
     res = {(p.a, p.b): p for p in scene.check([("finger_1", "workpiece", False), ("finger_2", "workpiece", False)], pose)}

@@ -7,10 +7,9 @@ import csv
 import itertools
 import json
 
+import independent
 import numpy as np
 import pytest
-
-import independent
 from conftest import PARTS, run_cli
 
 

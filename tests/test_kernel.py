@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gafd_cad.grasp import kernel, quality, sets, synthesis
-from gafd_cad.grasp.wrench import contact_wrenches, tangents
+from gafd_cad.grasp import closure, quality, sets, synthesis
+from gafd_cad.grasp.wrench import contact_wrenches, friction_cone, tangents
 
 
 def soft(mu=0.6, gamma=1.6, L=20.0):
@@ -115,7 +115,7 @@ def test_soft_prefilter_exact_near_cone_boundary(mu, gamma):
     i = np.arange(0, len(P), 2)
     j = i + 1
     T1, T2 = tangents(N)
-    decided, fc = kernel.soft_pair_fc(P, N, T1, T2, i, j, mu, gamma)
+    decided, fc = closure.soft_pair_fc(P, N, T1, T2, i, j, mu, gamma)
     B = contact_wrenches(P, N, np.zeros(3), "soft_finger", mu=mu, torque_length=30.0, torsion_lever=gamma)
     hull = np.array([quality.hull_epsilon(B[[a, b]].reshape(-1, 6)) > 0 for a, b in zip(i, j)])
     assert 50 < hull.sum() < len(hull) - 50  # the test really straddles the boundary
@@ -139,8 +139,8 @@ def test_hard_prefilter_exact_near_boundary(mu):
         tris.append([3 * t, 3 * t + 1, 3 * t + 2])
     P, N, tris = np.vstack(P), np.vstack(N), np.array(tris)
     T1, T2 = tangents(N)
-    E = kernel._cone_edges(N, T1, T2, mu, 8)
-    decided, fc = kernel.hard_triple_fc(P, N, E, tris, mu)
+    E = friction_cone(N, T1, T2, mu, 8)
+    decided, fc = closure.hard_triple_fc(P, N, E, tris, mu)
     B = contact_wrenches(P, N, np.zeros(3), "hard_finger", mu=mu, torque_length=20.0, cone_edges=8)
     hull = np.array([quality.hull_epsilon(B[t].reshape(-1, 6)) > 0 for t in tris])
     assert 20 < hull.sum() < len(hull) - 20

@@ -17,7 +17,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import PARTS, ROOT
 
 MACRO = ROOT / "macros" / "GafdDesignFingers.FCMacro"

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import CORPUS, PARTS, one_line_error, run_cli
+
 from gafd_cad.occ import build, step, topo
 
 CUBE = PARTS / "cube_20.step"
@@ -136,10 +136,10 @@ def test_timeout_stops_a_long_opencascade_call(tmp_path):
     out = tmp_path / "o"
     t0 = time.monotonic()
     r = run_cli(CAMERA_MOUNT, "-o", out, "--method", "envelope", "--no-html", "--max-attempts", "8",
-                "--timeout", "60", timeout=600)
+                "--timeout", "30", timeout=600)
     elapsed = time.monotonic() - t0
-    one_line_error(r, 10, r"stopped after --timeout 60 s; nothing was written", out)
-    assert elapsed < 60 + 5 + 30, elapsed  # the deadline, the grace, start-up and a noisy machine
+    one_line_error(r, 10, r"stopped after --timeout 30 s; nothing was written", out)
+    assert elapsed < 30 + 5 + 30, elapsed  # the deadline, the grace, start-up and a noisy machine
     assert not list(tmp_path.glob(".o.partial-*"))
 
 

@@ -10,7 +10,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import PARTS, run_cli
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -65,7 +65,3 @@ def linf_epsilon(blocks: list[np.ndarray], tol: Tolerances = TOL) -> float:
     pts = np.unique(np.round(pts, 14), axis=0)
     return hull_epsilon(pts, tol)
 
-
-def ray_support(W: np.ndarray, u: np.ndarray) -> float:
-    """max_i u . w_i: an upper bound of epsilon for any unit direction u."""
-    return float(np.max(np.asarray(W) @ (np.asarray(u) / np.linalg.norm(u))))

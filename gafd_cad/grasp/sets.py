@@ -7,6 +7,7 @@ reports), so a set keeps its id whether the sets were enumerated or sampled.
 
 from __future__ import annotations
 
+from itertools import combinations
 from math import comb
 
 import numpy as np
@@ -33,22 +34,11 @@ def _comb_vec(a: np.ndarray, b: int) -> np.ndarray:
     return np.where(a >= b, out, 0)
 
 
-def pairs_from_first(n: int, i: np.ndarray | int) -> np.ndarray:
-    """All pairs (i, j), j > i, for the given first indices, in lexicographic order."""
-    rows = []
-    for a in np.atleast_1d(i):
-        j = np.arange(a + 1, n)
-        rows.append(np.column_stack([np.full(len(j), a), j]))
-    return np.vstack(rows) if rows else np.empty((0, 2), dtype=np.int64)
-
-
 def all_combinations(n: int, k: int) -> np.ndarray:
     """Every k-subset of range(n) in lexicographic order, (C(n, k), k) int64."""
     if k == 2:
         i, j = np.triu_indices(n, 1)
         return np.column_stack([i, j]).astype(np.int64)
-    from itertools import combinations
-
     return np.array(list(combinations(range(n), k)), dtype=np.int64).reshape(-1, k)
 
 
@@ -89,3 +79,43 @@ def grasp_types(points: np.ndarray, inward: np.ndarray, combos: np.ndarray) -> n
 
 def total_sets(n: int, k: int) -> int:
     return comb(n, k)
+
+
+#: pairs or triples processed per numpy batch
+CHUNK = 100_000
+
+
+def chunk_specs(n: int, k: int, budget: int, rng) -> list:
+    """Chunks of sets in lexicographic order, about CHUNK each: ranges of the first index (all
+    sets) or slices of a uniform sample (more than ``budget`` sets)."""
+    total = comb(n, k)
+    if total > budget:
+        combos = sample_combinations(n, k, budget, rng)
+        return [("combos", combos[lo:lo + CHUNK]) for lo in range(0, len(combos), CHUNK)]
+    if k not in (2, 3):
+        raise ValueError(f"the fast kernel handles 2 or 3 contacts, not {k}")
+    specs, a0, size = [], 0, 0
+    for a in range(n - k + 1):
+        size += comb(n - a - 1, k - 1)
+        if size >= CHUNK:
+            specs.append(("rows", a0, a + 1))
+            a0, size = a + 1, 0
+    if a0 < n - k + 1:
+        specs.append(("rows", a0, n - k + 1))
+    return specs
+
+
+def combos_of(spec, n: int, k: int) -> np.ndarray:
+    """The sets of one chunk (see :func:`chunk_specs`), (s, k) int64."""
+    if spec[0] == "combos":
+        return spec[1]
+    _, a0, a1 = spec
+    rows = []
+    for a in range(a0, a1):
+        if k == 2:
+            j = np.arange(a + 1, n, dtype=np.int64)
+            rows.append(np.column_stack([np.full(len(j), a, dtype=np.int64), j]))
+        else:
+            jj, ll = np.triu_indices(n - a - 1, 1)
+            rows.append(np.column_stack([np.full(len(jj), a, dtype=np.int64), jj + a + 1, ll + a + 1]))
+    return np.vstack(rows) if rows else np.empty((0, k), dtype=np.int64)

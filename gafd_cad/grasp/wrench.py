@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kinds import ContactKind
+
 #: latitudes (deg) and longitude counts sampling the coupled soft-finger limit surface
 SOFT_LATITUDES = ((90.0, 1), (45.0, 5), (0.0, 8), (-45.0, 5), (-90.0, 1))
 
@@ -43,6 +45,13 @@ def soft_samples() -> np.ndarray:
     return np.array(out)
 
 
+def friction_cone(n: np.ndarray, t1: np.ndarray, t2: np.ndarray, mu: float, m: int) -> np.ndarray:
+    """The m edges of each contact's inscribed friction cone, theta_j = 2 pi j / m:
+    n + mu (cos theta_j t1 + sin theta_j t2).  n, t1, t2 : (k, 3) -> (k, m, 3)."""
+    th = 2.0 * np.pi * np.arange(m) / m
+    return n[:, None, :] + mu * (np.cos(th)[None, :, None] * t1[:, None, :] + np.sin(th)[None, :, None] * t2[:, None, :])
+
+
 def contact_wrenches(points: np.ndarray, inward: np.ndarray, com: np.ndarray, model: str, *, mu: float,
                      torque_length: float, cone_edges: int = 8, torsion_lever: float = 0.0,
                      t1: np.ndarray | None = None) -> np.ndarray:
@@ -66,8 +75,7 @@ def contact_wrenches(points: np.ndarray, inward: np.ndarray, com: np.ndarray, mo
         f = n[:, None, :]
         tau = np.cross(r, n)[:, None, :]
     elif model == "hard_finger":
-        th = 2.0 * np.pi * np.arange(cone_edges) / cone_edges
-        f = n[:, None, :] + mu * (np.cos(th)[None, :, None] * t1[:, None, :] + np.sin(th)[None, :, None] * t2[:, None, :])
+        f = friction_cone(n, t1, t2, mu, cone_edges)
         tau = np.cross(r[:, None, :], f)
     elif model == "soft_finger":
         s = soft_samples()
@@ -77,3 +85,13 @@ def contact_wrenches(points: np.ndarray, inward: np.ndarray, com: np.ndarray, mo
     else:
         raise ValueError(f"unknown contact model {model!r}")
     return np.concatenate([f, tau / L], axis=2)
+
+
+def model_wrenches(contact, points: np.ndarray, inward: np.ndarray, com: np.ndarray,
+                   model: ContactKind | None = None) -> np.ndarray:
+    """(k, w, 6) wrench blocks of contacts under a ContactModel's settings, or under ``model``
+    (frictionless: the form-closure test of the same contacts)."""
+    m = contact.model if model is None else ContactKind(model)
+    return contact_wrenches(points, inward, com, m, mu=0.0 if m == ContactKind.FRICTIONLESS else contact.mu,
+                            torque_length=contact.torque_length_mm, cone_edges=contact.cone_edges,
+                            torsion_lever=contact.torsion_lever_mm)

@@ -10,17 +10,17 @@ import numpy as np
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import (
     BRepBuilderAPI_MakeEdge,
-    BRepBuilderAPI_MakeFace,
     BRepBuilderAPI_MakePolygon,
     BRepBuilderAPI_MakeWire,
 )
+from OCP.BRepClass3d import BRepClass3d
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
 from OCP.BRepOffset import BRepOffset_Skin
 from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape, BRepOffsetAPI_MakePipeShell
-from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
 from OCP.GC import GC_MakeArcOfCircle, GC_MakeSegment
 from OCP.GeomAbs import GeomAbs_Intersection
-from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 from OCP.StlAPI import StlAPI_Writer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
 from OCP.TopExp import TopExp
@@ -28,9 +28,9 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_ListOfShape
 
 from ..errors import OccError
+from ..tolerances import TOL
+from ..vec import unit
 from . import heal, topo
-
-FUZZY = 1e-5
 
 
 def box(lo, hi) -> TopoDS_Shape:
@@ -53,7 +53,7 @@ def cylinder(base, axis, radius: float, height: float) -> TopoDS_Shape:
     return c.Solid()
 
 
-def _boolean(op, a, b, what: str, fuzzy: float = FUZZY) -> TopoDS_Shape:
+def _boolean(op, a, b, what: str, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS_Shape:
     args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
     args.Append(a)
     tools.Append(b)
@@ -67,15 +67,15 @@ def _boolean(op, a, b, what: str, fuzzy: float = FUZZY) -> TopoDS_Shape:
     return op.Shape()
 
 
-def cut(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+def cut(a, b, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS_Shape:
     return _boolean(BRepAlgoAPI_Cut(), a, b, "cut", fuzzy)
 
 
-def fuse(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+def fuse(a, b, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS_Shape:
     return _boolean(BRepAlgoAPI_Fuse(), a, b, "fuse", fuzzy)
 
 
-def common(a, b, fuzzy: float = FUZZY) -> TopoDS_Shape:
+def common(a, b, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS_Shape:
     return _boolean(BRepAlgoAPI_Common(), a, b, "common", fuzzy)
 
 
@@ -138,9 +138,43 @@ def _on_line(q, p, d, tol=1e-6) -> bool:
 
 
 def offset_solid(solid, distance: float) -> TopoDS_Shape:
-    """The solid grown by ``distance`` mm (BRepOffsetAPI_MakeOffsetShape, arc joins)."""
+    """The solid grown by ``distance`` mm (BRepOffsetAPI_MakeOffsetShape, faces extended to their
+    intersections, so edges stay sharp: the grown solid holds the exact rounded offset).
+
+    A part with internal voids is grown by its outer shell only (a finger never enters a void),
+    which OpenCascade offsets where the whole solid fails (a hollow ball).  Raises OccError when
+    neither works (thin-walled parts with many small faces): :func:`offset_near` offsets a
+    smaller piece."""
     if distance == 0:
         return solid
+    try:
+        return _offset(solid, distance)
+    except OccError:
+        solids = topo.subshapes(solid, "solid")
+        if len(solids) != 1 or topo.count(solid, "shell") < 2:
+            raise
+        shell = BRepClass3d.OuterShell_s(solids[0])
+        if shell.IsNull():
+            raise
+        return _offset(heal.solid_from_shell(shell), distance)
+
+
+def offset_near(solid, lo, hi, distance: float) -> TopoDS_Shape:
+    """The part of ``solid`` inside the box [lo, hi], grown by ``distance``: the offset a
+    fingertip's imprint needs, of a piece simpler than the whole part."""
+    piece = topo.subshapes(common(solid, box(lo, hi)), "solid")
+    if len(piece) == 1:
+        return offset_solid(piece[0], distance)
+    if not piece:
+        raise OccError("the part does not reach the fingertip's box")
+    grown = [offset_solid(p, distance) for p in piece]
+    out = grown[0]
+    for g in grown[1:]:
+        out = fuse(out, g)
+    return out
+
+
+def _offset(solid, distance: float) -> TopoDS_Shape:
     mk = BRepOffsetAPI_MakeOffsetShape()
     mk.PerformByJoin(solid, float(distance), 1e-4, BRepOffset_Skin, False, False, GeomAbs_Intersection, False)
     if not mk.IsDone():
@@ -148,11 +182,16 @@ def offset_solid(solid, distance: float) -> TopoDS_Shape:
     out = mk.Shape()
     solids = topo.subshapes(out, "solid")
     if solids:
-        return solids[0]
-    shells = topo.subshapes(out, "shell")
-    if len(shells) == 1:
-        return heal.solid_from_shell(shells[0])
-    raise OccError(f"offsetting the part by {distance:g} mm gave no solid")
+        grown = solids[0]
+    else:
+        shells = topo.subshapes(out, "shell")
+        if len(shells) != 1:
+            raise OccError(f"offsetting the part by {distance:g} mm gave no solid")
+        grown = heal.solid_from_shell(shells[0])
+    vol, vol0 = topo.volume_props(grown)[0], topo.volume_props(solid)[0]
+    if not topo.is_valid(grown) or (distance > 0) != (vol > vol0):
+        raise OccError(f"offsetting the part by {distance:g} mm gave an invalid solid")
+    return grown
 
 
 def planar_path(points: np.ndarray, radius: float, min_radius: float = 0.0) -> tuple[list, list]:
@@ -167,7 +206,7 @@ def planar_path(points: np.ndarray, radius: float, min_radius: float = 0.0) -> t
     start = P[0]
     for k in range(1, len(P) - 1):
         a, b, c = P[k - 1], P[k], P[k + 1]
-        u, v = _unit(b - a), _unit(c - b)
+        u, v = unit(b - a), unit(c - b)
         turn = np.arccos(np.clip(u @ v, -1, 1))
         if turn < 1e-6:
             continue
@@ -179,9 +218,9 @@ def planar_path(points: np.ndarray, radius: float, min_radius: float = 0.0) -> t
             raise OccError(f"a bend of the finger path has room for a {r:.2f} mm radius only, "
                            f"below the {min_radius:.2f} mm the section needs")
         p1, p2 = b - u * t, b + v * t
-        bis = _unit(v - u)
+        bis = unit(v - u)
         centre = b + bis * (r / np.cos(turn / 2))
-        mid = centre + _unit(b - centre) * r
+        mid = centre + unit(b - centre) * r
         if np.linalg.norm(p1 - start) > 1e-9:
             pieces.append(("line", start, p1))
         pieces.append(("arc", p1, mid, p2))
@@ -198,10 +237,6 @@ def planar_path(points: np.ndarray, radius: float, min_radius: float = 0.0) -> t
     return edges, pieces
 
 
-def _unit(v):
-    return v / np.linalg.norm(v)
-
-
 def sweep_rectangle(points: np.ndarray, radius: float, width: float, thickness: float,
                     binormal: np.ndarray) -> TopoDS_Shape:
     """Sweep a width x thickness rectangle along a planar path (lines and arcs) into a solid.
@@ -216,8 +251,8 @@ def sweep_rectangle(points: np.ndarray, radius: float, width: float, thickness: 
         raise OccError("building the finger's path wire failed")
     spine = wmk.Wire()
     P = np.asarray(points, dtype=float)
-    t0 = _unit(P[1] - P[0])
-    bn = _unit(np.asarray(binormal, dtype=float))
+    t0 = unit(P[1] - P[0])
+    bn = unit(np.asarray(binormal, dtype=float))
     nn = np.cross(bn, t0)
     c = P[0]
     corners = [c + bn * width / 2 + nn * thickness / 2, c - bn * width / 2 + nn * thickness / 2,
@@ -239,83 +274,11 @@ def sweep_rectangle(points: np.ndarray, radius: float, width: float, thickness: 
     return s
 
 
-def extrude_polygon(points: np.ndarray, direction: np.ndarray) -> TopoDS_Shape:
-    """A prism: the planar polygon ``points`` extruded by the vector ``direction``."""
-    poly = BRepBuilderAPI_MakePolygon()
-    for q in np.asarray(points, dtype=float):
-        poly.Add(gp_Pnt(*q))
-    poly.Close()
-    face = BRepBuilderAPI_MakeFace(poly.Wire(), True)
-    if not face.IsDone():
-        raise OccError("polygon face failed")
-    prism = BRepPrimAPI_MakePrism(face.Face(), gp_Vec(*map(float, direction)))
-    prism.Build()
-    if not prism.IsDone():
-        raise OccError("prism failed")
-    return prism.Shape()
-
-
-def shadow_prisms(shape, direction: np.ndarray, length: float) -> list:
-    """Prisms of the faces of ``shape`` that face ``-direction``... swept along ``direction``.
-
-    With ``direction`` pointing away from the finger into the part, each face that the finger
-    sees is swept through and beyond the part: the union of the prisms is every point whose
-    line of sight towards the finger's side is blocked by the part (the part's shadow).
-    """
-    from OCP.BRepGProp import BRepGProp_Face
-
-    d = np.asarray(direction, dtype=float)
-    d = d / np.linalg.norm(d)
-    out, skipped = [], []
-    for f in topo.subshapes(shape, "face"):
-        gf = BRepGProp_Face(f)
-        u0, u1, v0, v1 = gf.Bounds()
-        facing = False
-        P, V = gp_Pnt(), gp_Vec()
-        for u in np.linspace(u0, u1, 5):
-            for v in np.linspace(v0, v1, 5):
-                gf.Normal(float(u), float(v), P, V)
-                if V.Magnitude() > 1e-12 and (V.X() * d[0] + V.Y() * d[1] + V.Z() * d[2]) / V.Magnitude() < -1e-6:
-                    facing = True
-                    break
-            if facing:
-                break
-        if not facing:
-            continue
-        mk = BRepPrimAPI_MakePrism(f, gp_Vec(*(d * float(length))), True)
-        mk.Build()
-        if not mk.IsDone():
-            continue
-        for solid in topo.subshapes(mk.Shape(), "solid"):
-            # a prism of a reversed face comes out inside-out: as a cutting tool it would take
-            # away everything but itself
-            vol, _ = topo.volume_props(solid)
-            if abs(vol) < 1e-9:
-                continue
-            if vol < 0:
-                solid = solid.Reversed()
-            if topo.is_valid(solid):
-                out.append(solid)
-            else:  # a face that folds back along d (past its silhouette) sweeps a self-overlapping prism
-                skipped.append(f)
-    if skipped:
-        # those faces' shadow: the piece itself moved step by step along d (the clash check still
-        # confirms what remains)
-        from .transform import transformed
-
-        step = max(0.5, length / 40.0)
-        for k in range(1, int(np.ceil(length / step)) + 1):
-            m = np.eye(4)
-            m[:3, 3] = d * step * k
-            out.append(transformed(shape, m))
-    return out
-
-
-def write_stl(shape, path: Path, deflection: float) -> None:
+def write_stl(shape, path: Path, deflection: float, angular_rad: float = TOL.stl_angular_rad) -> None:
     """Binary STL (mm) from a fresh mesh of ``shape``."""
     from .mesh import triangulate
 
-    triangulate(shape, deflection, 0.3)
+    triangulate(shape, deflection, angular_rad)
     w = StlAPI_Writer()
     w.ASCIIMode = False
     if not w.Write(shape, os.fspath(path)):

@@ -3,6 +3,7 @@ evaluated on the faces' surfaces at the mesh nodes' (u, v), not facet normals.""
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,15 +54,18 @@ def triangulate(shape: TopoDS_Shape, linear_mm: float, angular_rad: float) -> No
 
 
 def tessellate(shape: TopoDS_Shape, faces: list, *, exact_normals: bool = True,
-               sharp_angle_rad: float = 0.17) -> Tessellation:
+               sharp_angle_rad: float | None = None) -> Tessellation:
     """Collect the (already computed) triangulation of ``faces`` of ``shape``.
 
     With ``exact_normals`` the node points and normals are evaluated on the B-rep surface
-    (``BRepGProp_Face``, which honours the face orientation) at each node's (u, v).
+    (``BRepGProp_Face``, which honours the face orientation) at each node's (u, v).  With
+    ``sharp_angle_rad``, edges whose faces meet at a larger angle are marked sharp (``sharp``,
+    ``sharp_segments``); without it nothing is marked.
     """
     edge_faces = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, edge_faces)
-    BRepLib.EncodeRegularity_s(shape, float(sharp_angle_rad))
+    if sharp_angle_rad is not None:
+        BRepLib.EncodeRegularity_s(shape, float(sharp_angle_rad))
 
     all_nodes, all_normals, all_fi, all_sharp, all_tris, all_uv, segments = [], [], [], [], [], [], []
     offset = 0
@@ -109,7 +113,7 @@ def tessellate(shape: TopoDS_Shape, faces: list, *, exact_normals: bool = True,
             normals = _area_weighted_normals(nodes, tris)
         sharp = np.zeros(n, dtype=bool)
         exp = TopExp_Explorer(face, TopAbs_EDGE)
-        while exp.More():
+        while sharp_angle_rad is not None and exp.More():
             edge = TopoDS.Edge_s(exp.Current())
             exp.Next()
             if _is_sharp(edge, face, edge_faces):
@@ -181,14 +185,33 @@ def _area_weighted_normals(nodes: np.ndarray, tris: np.ndarray) -> np.ndarray:
     return out / np.where(mag > 0, mag, 1.0)
 
 
+#: meshes of whole shapes already computed: (shape, deflections) -> (vertices, triangles)
+_MESHES: OrderedDict = OrderedDict()
+_MESHES_KEPT = 64
+
+
 def shape_mesh(shape: TopoDS_Shape, linear_mm: float, angular_rad: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (n, 3) and triangles (m, 3) of a whole shape (meshes it if needed), with
-    coincident nodes of neighbouring faces merged so the mesh is watertight for a closed solid."""
+    """Vertices (n, 3) and triangles (m, 3) of a whole shape, with coincident nodes of
+    neighbouring faces merged so the mesh is watertight for a closed solid.
+
+    Each shape is tessellated once per deflection: later calls return the arrays computed first
+    (read-only), whatever other mesh BRepMesh has attached to the shape since."""
     from . import topo
 
+    key = (hash(shape), int(shape.Orientation()), float(linear_mm), float(angular_rad))
+    hit = _MESHES.get(key)
+    if hit is not None and hit[0].IsEqual(shape):
+        _MESHES.move_to_end(key)
+        return hit[1], hit[2]
     triangulate(shape, linear_mm, angular_rad)
-    t = tessellate(shape, topo.subshapes(shape, "face"), exact_normals=False)
-    return weld(t.nodes, t.triangles, tol=max(linear_mm * 1e-3, 1e-7))
+    t = tessellate(shape, topo.subshapes(shape, "face"), exact_normals=False, sharp_angle_rad=None)
+    V, F = weld(t.nodes, t.triangles, tol=max(linear_mm * 1e-3, 1e-7))
+    V.flags.writeable = False
+    F.flags.writeable = False
+    _MESHES[key] = (shape, V, F)
+    while len(_MESHES) > _MESHES_KEPT:
+        _MESHES.popitem(last=False)
+    return V, F
 
 
 def weld(nodes: np.ndarray, tris: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:

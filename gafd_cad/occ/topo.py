@@ -51,10 +51,6 @@ def count(shape: TopoDS_Shape, what: str) -> int:
     return m.Extent()
 
 
-def is_null(shape) -> bool:
-    return shape is None or shape.IsNull()
-
-
 def is_valid(shape: TopoDS_Shape) -> bool:
     return not shape.IsNull() and BRepCheck_Analyzer(shape).IsValid()
 
@@ -65,14 +61,6 @@ def volume_props(shape: TopoDS_Shape) -> tuple[float, np.ndarray]:
     BRepGProp.VolumeProperties_s(shape, g)
     c = g.CentreOfMass()
     return float(g.Mass()), np.array([c.X(), c.Y(), c.Z()])
-
-
-def inertia_matrix(shape: TopoDS_Shape) -> np.ndarray:
-    """Inertia tensor (mm^5, unit density) about the centre of mass."""
-    g = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, g)
-    m = g.MatrixOfInertia()
-    return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
 
 
 def area(shape: TopoDS_Shape) -> float:
@@ -90,6 +78,19 @@ def bbox(shape: TopoDS_Shape, optimal: bool = True) -> np.ndarray:
         BRepBndLib.Add_s(shape, b, True)
     x0, y0, z0, x1, y1, z1 = b.Get()
     return np.array([[x0, y0, z0], [x1, y1, z1]])
+
+
+def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
+    """Exact smallest distance (mm) between the boundaries of two shapes (0 where they touch or
+    cross; a shape wholly inside another is not detected: check interference first)."""
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+
+    from ..errors import OccError
+
+    d = BRepExtrema_DistShapeShape(a, b)
+    if not d.IsDone():
+        raise OccError("BRepExtrema_DistShapeShape failed")
+    return float(d.Value())
 
 
 def outer_shell_faces(solid: TopoDS_Shape) -> list:
@@ -122,9 +123,8 @@ __all__ = [
     "bbox",
     "classify",
     "count",
+    "distance",
     "face_index_map",
-    "inertia_matrix",
-    "is_null",
     "is_valid",
     "kind",
     "outer_shell_faces",

@@ -21,9 +21,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import GeometryError
+from ..errors import GeometryError
+from ..meshquery import MeshQuery
+from ..tolerances import RULES, TOL, DesignRules, Tolerances
 from .load import Part
-from .tolerances import TOL, Tolerances
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +57,15 @@ class PointCloud:
         return len(self.points)
 
 
+def contact_limits(part: Part, patch_radius_mm: float, rules: DesignRules = RULES) -> tuple[float, float]:
+    """The probe ball's radius and the edge clearance (mm) for a fingertip's contact patch:
+    the patch must fit outside the part at the contact and stay on one face."""
+    probe = max(patch_radius_mm, rules.probe_min_radius_mm)
+    clearance = max(rules.edge_clearance_min_mm, min(rules.edge_clearance_patch_fraction * patch_radius_mm,
+                                                     rules.edge_clearance_size_fraction * float(np.min(part.size_mm))))
+    return probe, clearance
+
+
 def default_deflection(part: Part, tol: Tolerances = TOL) -> float:
     return float(np.linalg.norm(part.size_mm)) * tol.mesh_rel_deflection
 
@@ -63,7 +73,7 @@ def default_deflection(part: Part, tol: Tolerances = TOL) -> float:
 def build_cloud(part: Part, deflection_mm: float | None = None, *, probe_radius_mm: float = 1.0,
                 edge_clearance_mm: float = 0.25, size: int = 10000, tol: Tolerances = TOL) -> PointCloud:
     """Mesh ``part`` and spread ``size`` points over it (``candidate`` marks contacts)."""
-    from .occ import mesh
+    from ..occ import mesh
 
     defl = float(deflection_mm) if deflection_mm else default_deflection(part, tol)
     if defl <= 0:
@@ -116,21 +126,9 @@ def _edge_distance(points: np.ndarray, segments: np.ndarray, clearance: float) -
 
 def _probe_clear(nodes, tris, points, normals, radius: float, defl: float) -> np.ndarray:
     """A ball of ``radius`` resting on each point from outside (centre p + radius n) meets no
-    other part of the mesh (python-fcl, ball shrunk by the mesh's chordal error)."""
-    import fcl
-
-    from .clash import mesh_object
-
-    part_obj = mesh_object(nodes, tris)
+    other part of the mesh (the ball shrunk by the mesh's chordal error)."""
     gap = max(0.05 * radius, 2.0 * defl)
-    ball_obj = fcl.CollisionObject(fcl.Sphere(max(radius - gap, 1e-3)), fcl.Transform())
-    req = fcl.CollisionRequest()
-    centres = points + radius * normals
-    ok = np.empty(len(points), dtype=bool)
-    for i, c in enumerate(centres):
-        ball_obj.setTranslation(c)
-        ok[i] = fcl.collide(ball_obj, part_obj, req, fcl.CollisionResult()) == 0
-    return ok
+    return MeshQuery(nodes, tris).balls_clear(points + radius * normals, max(radius - gap, 1e-3))
 
 
 def select_points(cloud: PointCloud, n: int, rng: np.random.Generator) -> np.ndarray:

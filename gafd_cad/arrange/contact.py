@@ -9,20 +9,22 @@ contact with friction), 3 contacts.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from math import pi
 
-from .config import Material, Materials
-from .errors import ConfigError
+from ..errors import ConfigError
+from ..kinds import ContactKind, TorsionModel
+from .materials import Material, Materials
 
-MIN_CONTACTS = {"frictionless": 7, "hard_finger": 3, "soft_finger": 2}
+MIN_CONTACTS = {ContactKind.FRICTIONLESS: 7, ContactKind.HARD: 3, ContactKind.SOFT: 2}
 
 #: torsion lever gamma / a_p for a contact patch of radius a_p (grasp_model.md)
-TORSION_MODELS = {"winkler": 8.0 / 15.0, "uniform": 2.0 / 3.0, "hertz": 3.0 * 3.141592653589793 / 16.0}
+TORSION_MODELS = {TorsionModel.WINKLER: 8.0 / 15.0, TorsionModel.UNIFORM: 2.0 / 3.0, TorsionModel.HERTZ: 3.0 * pi / 16.0}
 
 
 @dataclass(frozen=True)
 class ContactModel:
-    model: str  # soft_finger | hard_finger | frictionless
+    model: ContactKind
     mu: float
     mu_source: str
     min_contacts: int
@@ -30,20 +32,18 @@ class ContactModel:
     torque_length_mm: float  # L
     torsion_lever_mm: float  # gamma
     patch_radius_mm: float
-    torsion_model: str
+    torsion_model: TorsionModel
     finger_material: str
     part_material: str
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
     @property
     def wrenches_per_contact(self) -> int:
-        return {"frictionless": 1, "hard_finger": self.cone_edges, "soft_finger": 20}[self.model]
+        return {ContactKind.FRICTIONLESS: 1, ContactKind.HARD: self.cone_edges, ContactKind.SOFT: 20}[self.model]
+
 
 
 def choose(finger: Material, part: Material, materials: Materials, torque_length_mm: float, *,
-           mu: float | None = None, cone_edges: int = 8, torsion_model: str = "winkler",
+           mu: float | None = None, cone_edges: int = 8, torsion_model: str = TorsionModel.WINKLER,
            model: str | None = None) -> ContactModel:
     """Pick the contact model for a finger material on a part material.
 
@@ -58,19 +58,21 @@ def choose(finger: Material, part: Material, materials: Materials, torque_length
         mu_value, source = float(mu), "--mu"
     if cone_edges < 3:
         raise ConfigError(f"--cone-edges must be at least 3, got {cone_edges}")
-    if torsion_model not in TORSION_MODELS:
+    if torsion_model not in TORSION_MODELS.keys():
         raise ConfigError(f"unknown torsion model '{torsion_model}'; use one of {', '.join(TORSION_MODELS)}")
+    torsion_model = TorsionModel(torsion_model)
     if model is None:
         if mu_value == 0:
-            model = "frictionless"
+            model = ContactKind.FRICTIONLESS
         elif finger.compliant:
-            model = "soft_finger"
+            model = ContactKind.SOFT
         else:
-            model = "hard_finger"
-    elif model not in MIN_CONTACTS:
+            model = ContactKind.HARD
+    elif model not in MIN_CONTACTS.keys():
         raise ConfigError(f"unknown contact model '{model}'; use one of {', '.join(MIN_CONTACTS)}")
-    patch = finger.patch_radius_mm if model == "soft_finger" else 0.0
-    if model == "soft_finger" and patch <= 0:
+    model = ContactKind(model)
+    patch = finger.patch_radius_mm if model == ContactKind.SOFT else 0.0
+    if model == ContactKind.SOFT and patch <= 0:
         raise ConfigError(f"the soft-finger model needs a contact patch radius; material '{finger.name}' has none")
     gamma = TORSION_MODELS[torsion_model] * patch
     return ContactModel(

@@ -7,12 +7,13 @@ looks finished.  Paths are confined to the folder.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
-from .errors import OutputError
+from ..errors import OutputError
 
 #: a folder holding this file is an earlier gafd-cad result
 MARKER = "report.json"
@@ -21,6 +22,9 @@ ACTIVE: set = set()
 #: a pipe to the --timeout supervisor: each temporary folder's path is announced on it, so the
 #: supervisor can remove it if it has to kill this process (see ``cli._supervise``)
 ANNOUNCE_FD: int | None = None
+#: a context manager factory guarding the commit and the removal of a temporary folder from a
+#: deadline's alarm (``supervise.Deadline`` installs its own; nothing to guard otherwise)
+CRITICAL = contextlib.nullcontext
 
 
 def _announce(path: Path) -> None:
@@ -71,15 +75,16 @@ class OutputFolder:
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         assert self.tmp is not None
-        ACTIVE.discard(self.tmp)
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return False
-        try:
-            self._commit()
-        except OSError as e:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            raise OutputError(f"cannot move the result into {self.target} ({e.strerror})") from None
+        with CRITICAL():
+            ACTIVE.discard(self.tmp)
+            if exc_type is not None:
+                shutil.rmtree(self.tmp, ignore_errors=True)
+                return False
+            try:
+                self._commit()
+            except OSError as e:
+                shutil.rmtree(self.tmp, ignore_errors=True)
+                raise OutputError(f"cannot move the result into {self.target} ({e.strerror})") from None
         return False
 
     def _commit(self) -> None:

@@ -1,9 +1,9 @@
 """Data arrangement, geometry side (seed 3.1, 4.1 steps 1-2): import the STEP file in mm,
-rebuild its surfaces into one valid solid, and measure it.
+rebuild its surfaces into one valid solid, and measure it; load the work cell's obstacles.
 
 Hands on a :class:`Part`: the healed solid (an opaque OpenCascade handle), its faces with
 their 1-based ids (``S-n`` in the reports), which faces a finger can reach (the outer shell,
-not internal voids), and the mass properties.
+not internal voids), and the mass properties; and :class:`Obstacle` solids.
 """
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GeometryError, InputError, OccError
-from .tolerances import TOL, Tolerances
+from ..errors import GeometryError, InputError, OccError
+from ..tolerances import TOL, Tolerances
 
 log = logging.getLogger(__name__)
+
 
 @dataclass(frozen=True)
 class Part:
@@ -49,8 +50,9 @@ class Part:
         return None
 
 
-def check_step_file(path: Path) -> None:
-    """Cheap checks before OpenCascade sees the file; raise InputError with the fix."""
+def check_step_file(path: Path, tol: Tolerances = TOL) -> None:
+    """Cheap checks before OpenCascade sees the file; raise InputError (GeometryError for too many
+    faces) with the fix."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"part file {path} does not exist; check the path")
@@ -72,12 +74,19 @@ def check_step_file(path: Path) -> None:
                          f"export the part as STEP AP203/AP214/AP242")
     if b"END-ISO-10303-21" not in tail.upper():
         raise InputError(f"part file {path} is truncated (no END-ISO-10303-21 at its end); copy or export it again")
-    if b"DATA;" not in head.upper() and b"DATA;" not in _read_all_upper(path):
+    text = path.read_bytes().upper()
+    if b"DATA;" not in text:
         raise InputError(f"part file {path} has no DATA section; export the part again as STEP")
+    # the face entities, counted in the text: a file far beyond the limit is refused before
+    # OpenCascade spends minutes reading it (the shape read is counted again below)
+    faces = text.count(b"ADVANCED_FACE(") + text.count(b"FACE_SURFACE(")
+    if faces > tol.max_faces:
+        raise GeometryError(_too_many_faces(path, faces, tol))
 
 
-def _read_all_upper(path: Path) -> bytes:
-    return path.read_bytes().upper()
+def _too_many_faces(path: Path, n: int, tol: Tolerances) -> str:
+    return (f"{path.name} has {n} faces, more than the {tol.max_faces} gafd-cad handles; simplify the part "
+            f"(remove threads, text, small fillets) or export the one solid to grip")
 
 
 def load_part(path: Path, solid: int | None = None, tol: Tolerances = TOL) -> Part:
@@ -85,10 +94,10 @@ def load_part(path: Path, solid: int | None = None, tol: Tolerances = TOL) -> Pa
 
     ``solid`` is the 1-based solid number when the file holds several.
     """
-    from .occ import step, topo
-
     path = Path(path).resolve()
-    check_step_file(path)
+    check_step_file(path, tol)  # before OpenCascade loads: a wrong path is refused at once
+    from ..occ import step, topo
+
     try:
         read = step.read_step(path)
     except OccError as e:
@@ -99,8 +108,7 @@ def load_part(path: Path, solid: int | None = None, tol: Tolerances = TOL) -> Pa
         raise GeometryError(f"{path.name} holds no surfaces (only {topo.kind(shape)} entities without faces); "
                             f"export the part as a solid")
     if nfaces > tol.max_faces:
-        raise GeometryError(f"{path.name} has {nfaces} faces, more than the {tol.max_faces} gafd-cad handles; "
-                            f"simplify the part (remove threads, text, small fillets) or export the one solid to grip")
+        raise GeometryError(_too_many_faces(path, nfaces, tol))
     notes: list[str] = []
     solids = topo.subshapes(shape, "solid")
     if not solids:
@@ -147,7 +155,7 @@ def load_part(path: Path, solid: int | None = None, tol: Tolerances = TOL) -> Pa
 
 
 def _sew_into_solids(path: Path, shape, tol: Tolerances, notes: list[str]) -> list:
-    from .occ import heal, topo
+    from ..occ import heal, topo
 
     nfaces = topo.count(shape, "face")
     sewn, free = heal.sew(shape, tol.sew_mm)
@@ -176,7 +184,7 @@ def _sew_into_solids(path: Path, shape, tol: Tolerances, notes: list[str]) -> li
 
 
 def _heal(body, tol: Tolerances, notes: list[str]):
-    from .occ import heal, topo
+    from ..occ import heal, topo
 
     valid_before = topo.is_valid(body)
     fixed = heal.fix(body, tol.sew_mm)
@@ -196,3 +204,29 @@ def _heal(body, tol: Tolerances, notes: list[str]):
     if not valid_before:
         notes.append("repaired an invalid solid with ShapeFix")
     return body
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A fixture or neighbouring part the gripper must not touch, in the part's frame."""
+
+    name: str  # obstacle_1, obstacle_2 ... in the order of the files and their solids
+    solid: object = field(repr=False)  # TopoDS_Solid
+
+
+def load_obstacles(paths) -> tuple[Obstacle, ...]:
+    """Every solid of every ``--obstacle`` STEP file, named obstacle_1, obstacle_2 ..."""
+    from ..occ import OCC_ERRORS, step, topo
+
+    out = []
+    for path in paths:
+        check_step_file(Path(path))
+        try:
+            shape = step.read_step(Path(path)).shape
+        except OCC_ERRORS as e:
+            raise InputError(f"obstacle file {path}: {e}; export it again as STEP") from None
+        solids = topo.subshapes(shape, "solid")
+        if not solids:
+            raise InputError(f"obstacle file {path} holds no solid; export the obstacle as a solid")
+        out += solids
+    return tuple(Obstacle(f"obstacle_{i + 1}", s) for i, s in enumerate(out))

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .errors import OccError
+from ..errors import OccError
 
 
 @dataclass
@@ -105,7 +105,7 @@ class FingerParams:
 
 def tip_block(tip: TipParams):
     """The fingertip's block, its entry edges chamfered."""
-    from .occ import build
+    from ..occ import build
 
     lo, hi = tip.box()
     block = build.box(lo, hi)
@@ -119,10 +119,10 @@ def tip_block(tip: TipParams):
     return block
 
 
-def tip_shadow(tip: TipParams, tool) -> list:
+def tip_shadow(tip: TipParams, tool):
     """Prisms covering the part's shadow at the tip: block material behind the part, seen
     along the stroke, would hook around an edge and drag through the part as the jaw opens."""
-    from .occ import build
+    from ..occ import build
 
     lo, hi = tip.box()
     x_back = tip.back_x() + tip.beta * 0.5
@@ -133,12 +133,14 @@ def tip_shadow(tip: TipParams, tool) -> list:
     loc_hi = np.array([max(x_front, x_back), hi[1] + 1.0, hi[2] + 1.0])
     local = build.common(tool, build.box(loc_lo, loc_hi))
     depth = float(loc_hi[0] - loc_lo[0]) + 2.0
-    return build.shadow_prisms(local, np.array([-tip.beta, 0.0, 0.0]), depth)
+    from ..occ.shadow import shadow_prisms
+
+    return shadow_prisms(local, np.array([-tip.beta, 0.0, 0.0]), depth)
 
 
 def cut_holes(solid, plate: PlateParams):
     """The plate's screw and dowel holes (with their counterbores) cut through ``solid``."""
-    from .occ import build
+    from ..occ import build
 
     for h in plate.holes:
         axis = np.asarray(h.axis, dtype=float)
@@ -151,24 +153,33 @@ def cut_holes(solid, plate: PlateParams):
 
 
 def build_plate(plate: PlateParams):
-    from .occ import build
+    from ..occ import build
 
     return build.single_solid(cut_holes(build.box(plate.lo, plate.hi), plate), "mounting plate")
 
 
 def build_body(body: BodyParams):
-    from .occ import build
+    from ..occ import build
 
     pts = np.array([[x, body.y, z] for x, z in body.path], dtype=float)
     return build.sweep_rectangle(pts, body.bend_radius, body.width, body.thickness, np.array([0.0, 1.0, 0.0]))
 
 
-def build(params: FingerParams, part_C, part_grown_C=None):
+@dataclass(frozen=True)
+class Built:
+    """A finger built from its parameters: the solid in C and what its building approximated."""
+
+    params: FingerParams
+    solid: object = field(repr=False)  # TopoDS_Solid in C
+    notes: tuple[str, ...] = ()
+
+
+def build(params: FingerParams, part_C, part_grown_C=None) -> Built:
     """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
     workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
     at the grasp pose; the piece that holds the plate is kept."""
-    from .occ import build as b
-    from .occ import topo
+    from ..occ import build as b
+    from ..occ import topo
 
     solid = build_plate(params.plate)
     if params.body is not None:
@@ -178,11 +189,22 @@ def build(params: FingerParams, part_C, part_grown_C=None):
     for tip in params.tips:
         solid = b.single_solid(b.fuse(solid, tip_block(tip)), f"{params.name}: fingertip block")
     clearance = max((t.clearance for t in params.tips), default=0.0)
-    tool = part_grown_C if (clearance > 0 and part_grown_C is not None) else part_C
+    tool = part_C
+    if clearance > 0:
+        # the whole part grown when OpenCascade could offset it, else the piece at the tips
+        if part_grown_C is None:
+            lo = np.min([t.box()[0] for t in params.tips], axis=0) - (clearance + 2.0)
+            hi = np.max([t.box()[1] for t in params.tips], axis=0) + (clearance + 2.0)
+            part_grown_C = b.offset_near(part_C, lo, hi, clearance)
+        tool = part_grown_C
     cut = b.cut(solid, tool)
-    for tip in params.tips:
-        for prism in tip_shadow(tip, tool):
+    notes = []
+    for i, tip in enumerate(params.tips):
+        shadow = tip_shadow(tip, tool)
+        for prism in shadow.tools:
             cut = b.cut(cut, prism)
+        if shadow.note:
+            notes.append(f"{params.name} tip {i + 1}: {shadow.note}")
     pieces = topo.subshapes(cut, "solid")
     if not pieces:
         raise OccError(f"{params.name} lies inside the workpiece")
@@ -193,12 +215,12 @@ def build(params: FingerParams, part_C, part_grown_C=None):
     if params.tips and not any(_touches(keep, t) for t in params.tips):
         raise OccError(f"{params.name}: the workpiece cuts the fingertip off the body")
     # the plate's holes again: the body or a tip may have grown over them (or their counterbores)
-    return b.single_solid(cut_holes(keep, params.plate), params.name)
+    return Built(params, b.single_solid(cut_holes(keep, params.plate), params.name), tuple(notes))
 
 
 def _touches(solid, tip: TipParams) -> bool:
     """The kept solid still holds material of this tip's block (near its back)."""
-    from .occ import topo
+    from ..occ import topo
 
     c = np.asarray(tip.contact, dtype=float)
     probe = np.array([[tip.back_x() - tip.beta * 0.2, c[1], c[2]]])

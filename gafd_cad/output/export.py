@@ -12,11 +12,15 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import __version__
-from .errors import OccError
+from .. import __version__
+from ..design.clash import verdict
+from ..design.metrics import footprint
+from ..errors import OccError
+from ..kinds import plain
+from ..tolerances import TOL
 from .outdir import inside
-from .tolerances import TOL
 
+#: the colours of the assembly, the pictures and the web view
 FINGER_RGB = {1: (0.20, 0.45, 0.80), 2: (0.15, 0.60, 0.45)}
 PART_RGB = (0.95, 0.62, 0.20)
 JAW_RGB = (0.55, 0.55, 0.58)
@@ -24,21 +28,19 @@ HOUSING_RGB = (0.35, 0.36, 0.40)
 
 
 def to_mount_frame(solid_C, frame_C: np.ndarray):
-    from .occ import transform
+    from ..occ import transform
 
     return transform.transformed(solid_C, np.linalg.inv(np.asarray(frame_C)))
 
 
 def footprint_mm2(vertices: np.ndarray, triangles: np.ndarray) -> float:
     """Area of the projection on the plane normal to the approach (C's xy plane)."""
-    from .metrics import footprint
-
     return float(footprint(vertices, triangles).area)
 
 
 def stl_is_watertight(path: Path) -> tuple[bool, int]:
     """Every edge of the STL's triangles (nodes merged) is shared by exactly two triangles."""
-    from .occ.mesh import weld
+    from ..occ.mesh import weld
 
     data = path.read_bytes()
     n = int(np.frombuffer(data[80:84], dtype="<u4")[0])
@@ -53,7 +55,7 @@ def stl_is_watertight(path: Path) -> tuple[bool, int]:
 
 def check_step(path: Path, volume: float) -> None:
     """Re-import a single-part STEP: one valid closed solid of the expected volume."""
-    from .occ import step, topo
+    from ..occ import step, topo
 
     shape = step.read_step(path).shape
     solids = topo.subshapes(shape, "solid")
@@ -67,7 +69,7 @@ def check_step(path: Path, volume: float) -> None:
 def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str, grasp_id: str) -> float:
     """``<name>.step`` and ``<name>.stl`` of a finger in its mounting frame, both checked; returns
     the volume (mm^3).  The design run and ``gafd-cad rebuild`` write the same bytes."""
-    from .occ import build, step, topo
+    from ..occ import build, step, topo
 
     p = inside(tmp, f"{name}.step")
     step.write_step([step.Component(name, local, FINGER_RGB.get(jaw, (0.5, 0.5, 0.5)))], p,
@@ -76,19 +78,21 @@ def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str,
     vol, _ = topo.volume_props(local)
     check_step(p, vol)
     s = inside(tmp, f"{name}.stl")
-    build.write_stl(local, s, deflection=0.02)
+    build.write_stl(local, s, deflection=TOL.stl_deflection_mm)
     ok, _ = stl_is_watertight(s)
     if not ok:
         raise OccError(f"{s.name} is not watertight")
     return vol
 
 
-def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str,
-                  tol_mm3: float = TOL.clash_volume_mm3) -> list[dict]:
-    from .occ import build, mesh, topo
+def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = TOL.clash_volume_mm3) -> list[dict]:
+    """Each finger's STEP and STL in its mounting frame, after the last checks (one valid solid,
+    no interference with the part); returns the report's finger entries."""
+    from ..occ import build, mesh, topo
 
     out = []
-    for params, solid in design.fingers:
+    lengths = design.layout.lengths(gripper)
+    for (params, solid), length in zip(((b.params, b.solid) for b in design.fingers), lengths):
         if not topo.is_valid(solid) or len(topo.subshapes(solid, "solid")) != 1:
             raise OccError(f"{params.name} is not one valid solid")
         overlap = build.common_volume(solid, design.part_C)
@@ -96,38 +100,32 @@ def write_fingers(tmp: Path, design, gripper, density: float, grasp_id: str,
             raise OccError(f"{params.name} interferes with the workpiece by {overlap:.3g} mm3")
         local = to_mount_frame(solid, params.mount_frame_C)
         name = params.name
-        vol = write_finger_files(tmp, name, params.jaw, local, gripper.name, grasp_id)
+        vol = write_finger_files(tmp, name, params.jaw, local, gripper.name, design.grasp.id)
         p, s = inside(tmp, f"{name}.step"), inside(tmp, f"{name}.stl")
         V, F = mesh.shape_mesh(solid, 0.05)
         box = topo.bbox(local)
         out.append({"name": name, "file": p.name, "stl": s.name, "jaw": params.jaw, "volume_mm3": vol,
-                    "mass_g": vol * 1e-3 * density, "length_mm": design_length(design, gripper, params),
+                    "mass_g": vol * 1e-3 * density, "length_mm": length,
                     "footprint_mm2": footprint_mm2(V, F), "bbox_mm": (box[1] - box[0]).tolist(),
                     "valid": bool(topo.is_valid(local))})
     return out
 
 
-def design_length(design, gripper, params) -> float:
-    from .layout import _finger_length
-
-    return _finger_length(gripper, params, design.layout["standoff_mm"])
-
-
 def write_assembly(tmp: Path, design, arr) -> Path:
-    from .layout import _gripper_boxes
-    from .occ import build, step
+    from ..occ import build, step
 
     M = design.pose.matrix_C_to_W()
     comps = [step.Component("workpiece", arr.part.solid, PART_RGB)]
-    for params, solid in design.fingers:
-        local = to_mount_frame(solid, params.mount_frame_C)
+    for b in design.fingers:
+        params = b.params
+        local = to_mount_frame(b.solid, params.mount_frame_C)
         comps.append(step.Component(params.name, local, FINGER_RGB[params.jaw], M @ np.asarray(params.mount_frame_C)))
-    for name, lo, hi in _gripper_boxes(arr.gripper, design.layout["jaw_grasp_mm"], design.layout["standoff_mm"]):
-        centre = (lo + hi) / 2
-        shape = build.box(lo - centre, hi - centre)
+    for box in design.layout.boxes(arr.gripper):
+        centre = (box.lo + box.hi) / 2
+        shape = build.box(box.lo - centre, box.hi - centre)
         T = np.eye(4)
         T[:3, 3] = centre
-        comps.append(step.Component(name, shape, HOUSING_RGB if name == "housing" else JAW_RGB, M @ T))
+        comps.append(step.Component(box.name, shape, HOUSING_RGB if box.name == "housing" else JAW_RGB, M @ T))
     order = {"workpiece": 0, "finger_1": 1, "finger_2": 2, "jaw_1": 3, "jaw_2": 4, "housing": 5}
     comps.sort(key=lambda c: order[c.name])
     p = inside(tmp, "assembly.step")
@@ -136,7 +134,11 @@ def write_assembly(tmp: Path, design, arr) -> Path:
     return p
 
 
-def params_document(design, arr, opts_dict: dict) -> dict:
+def params_document(design, arr) -> dict:
+    """Everything ``gafd-cad rebuild`` needs to make the same fingers again (params.yaml)."""
+    from dataclasses import asdict
+
+    g, lay = design.grasp, design.layout
     return {
         "schema_version": 1,
         "gafd_cad": __version__,
@@ -144,57 +146,42 @@ def params_document(design, arr, opts_dict: dict) -> dict:
         "part": {"file": str(arr.part.file), "solid": arr.part.solid_index},
         "gripper": {"name": arr.gripper.name, "file": arr.gripper.file},
         "finger_material": arr.finger_material.name,
-        "grasp": {"id": design.grasp["id"], "type": design.grasp["type"], "epsilon": design.grasp["epsilon"],
+        "grasp": {"id": g.id, "type": g.type, "epsilon": g.epsilon,
                   "contacts": [{"point_id": c["point_id"], "face_id": c["face_id"], "position_mm": c["position_mm"]}
-                               for c in design.grasp["contacts"]]},
+                               for c in g.to_dict()["contacts"]]},
         "pose": {"rotation_C_to_W": design.pose.R.tolist(), "origin_W_mm": design.pose.origin_W.tolist(),
                  "approach_from": design.setup.approach_from.tolist(),
                  "table_height_mm": design.setup.table_height_mm},
-        "layout": {"jaw_grasp_mm": design.layout["jaw_grasp_mm"], "jaw_approach_mm": design.layout["jaw_approach_mm"],
-                   "standoff_mm": design.layout["standoff_mm"], "gap_mm": design.layout["gap_mm"]},
-        "options": opts_dict,
-        "fingers": [_plain(p.to_dict()) for p, _ in design.fingers],
+        "layout": {"jaw_grasp_mm": lay.jaw_grasp_mm, "jaw_approach_mm": lay.jaw_approach_mm,
+                   "standoff_mm": lay.standoff_mm, "gap_mm": lay.gap_mm},
+        "options": asdict(design.options),
+        "fingers": [b.params.to_dict() for b in design.fingers],
     }
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def write_params(tmp: Path, doc: dict) -> Path:
     p = inside(tmp, "params.yaml")
     head = ("# gafd-cad finger parameters (mm, grasp frame C: x closing axis, z approach towards the part).\n"
             "# Edit a value and run: gafd-cad rebuild params.yaml -o OUT\n")
-    p.write_text(head + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100))
+    p.write_text(head + yaml.safe_dump(plain(doc), sort_keys=False, default_flow_style=None, width=100))
     return p
 
 
-def clash_document(design, attempts: list) -> dict:
-    pairs = [p.to_dict() for p in design.pairs]
-    verdict = "clash" if any(p["verdict"] == "clash" for p in pairs) else "clear"
+def clash_document(design) -> dict:
+    """clash_report.json: every pair over every pose, and every grasp set the loop tried."""
     return {
         "schema_version": 1,
-        "verdict": verdict,
-        "grasp_id": design.grasp["id"],
+        "verdict": verdict(list(design.pairs)),
+        "grasp_id": design.grasp.id,
         "tolerance_mm3": design.scene.tol.clash_volume_mm3 if design.scene else None,
         "method": "python-fcl broad phase on tessellations + containment test (winding number), "
                   "OpenCascade BRepAlgoAPI_Common volume for every hit",
         "motion": {"step_mm": design.step_mm, "approach_lift_mm": design.lift_mm,
-                   "jaw_approach_mm": design.layout["jaw_approach_mm"], "jaw_grasp_mm": design.layout["jaw_grasp_mm"],
+                   "jaw_approach_mm": design.layout.jaw_approach_mm, "jaw_grasp_mm": design.layout.jaw_grasp_mm,
                    "poses": len(design.poses)},
         "poses": [{"label": p.label, "phase": p.phase, "lift_mm": p.lift_mm, "jaw_mm": p.jaw_mm} for p in design.poses],
-        "pairs": pairs,
-        "attempts": [a.to_dict() for a in attempts],
+        "pairs": [p.to_dict() for p in design.pairs],
+        "attempts": [a.to_dict() for a in design.attempts],
     }
 
 
@@ -220,5 +207,5 @@ def clash_markdown(doc: dict) -> str:
 
 
 def write_clash(tmp: Path, doc: dict) -> None:
-    inside(tmp, "clash_report.json").write_text(json.dumps(doc, indent=2) + "\n")
+    inside(tmp, "clash_report.json").write_text(json.dumps(plain(doc, json_floats=True), indent=2) + "\n")
     inside(tmp, "clash_report.md").write_text(clash_markdown(doc))

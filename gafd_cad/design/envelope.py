@@ -10,10 +10,14 @@ the part's outermost point on its side back to the part's middle plane.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from .grasp.wrench import tangents
-from .layout import DesignOptions
+from ..grasp.ranking import GraspCandidate
+from ..grasp.wrench import tangents
+from ..kinds import GraspType
+from ..options import DesignOptions
 from .pose import Setup
 
 #: directions tried for the closing axis (deg, in the plane normal to the approach)
@@ -22,9 +26,9 @@ ANGLE_STEP_DEG = 7.5
 WALL_MM = 3.0
 
 
-def candidates(nodes_W: np.ndarray, setup: Setup, count: int = 12) -> list[dict]:
+def candidates(nodes_W: np.ndarray, setup: Setup, count: int = 12) -> list[GraspCandidate]:
     """Pseudo grasp sets: the two outermost points of the part along each trial closing axis,
-    narrowest axis first, in the report's grasp format (``ENV-<angle>``)."""
+    narrowest axis first (``ENV-<angle>``)."""
     a = setup.approach_from
     t1, t2 = tangents(a)  # the reference's tangent convention, as for the friction cones
     e1, e2 = t1[0], t2[0]
@@ -42,20 +46,16 @@ def candidates(nodes_W: np.ndarray, setup: Setup, count: int = 12) -> list[dict]
         # bounding-box centre (the blocks cover the whole side, so only their distance matters)
         base = centre - (centre @ x) * x
         p_lo, p_hi = base + lo * x, base + hi * x
-        contacts = [{"point_id": 0, "face_id": 0, "position_mm": p_lo.tolist(), "normal": (-x).tolist()},
-                    {"point_id": 0, "face_id": 0, "position_mm": p_hi.tolist(), "normal": x.tolist()}]
-        out.append({"id": f"ENV-{ang:g}", "set_id": 0, "rank": rank + 1, "epsilon": float("nan"), "type": "external",
-                    "contacts": contacts, "width_mm": width})
+        out.append(GraspCandidate(f"ENV-{ang:g}", 0, rank + 1, float("nan"), GraspType.EXTERNAL, (0, 0), (0, 0),
+                                  np.array([p_lo, p_hi]), np.array([-x, x]), width_mm=width))
     return out
 
 
-def options_for(grasp: dict, nodes_W: np.ndarray, setup: Setup, base: DesignOptions) -> DesignOptions:
+def options_for(grasp: GraspCandidate, nodes_W: np.ndarray, setup: Setup, base: DesignOptions) -> DesignOptions:
     """Block sizes for one candidate: across the closing axis the part's width plus a wall,
     along the approach the part's height above the table, deep to the part's middle plane."""
-    from dataclasses import replace
-
-    p1, p2 = (np.array(c["position_mm"]) for c in grasp["contacts"])
-    x = np.array(grasp["contacts"][1]["normal"])
+    p1, p2 = grasp.points
+    x = grasp.normals[1]
     a = setup.approach_from
     y = np.cross(a, x)
     span_y = float(np.ptp(nodes_W @ y))

@@ -3,8 +3,11 @@
 The part rests on a table; the gripper comes from the approach side (default: from +Z of the
 part, the table at the part's lowest point).  A grasp set is feasible when its closing axis
 (through the two contacts; for three, from the pair on one finger to the lone contact) is
-perpendicular to the approach within a tolerance, every contact force has a component along
-its jaw's push, and the contacts lie above the table.
+perpendicular to the approach within a tolerance, no contact sits on a surface facing away from
+the approach (an undercut a fingertip coming from there cannot reach), every contact force has
+a component along its jaw's push, and the contacts lie above the table.  :func:`screen` applies
+the first two rules to whole arrays of sets (the grasp ranking the design loop receives),
+:func:`place` all of them to one set.
 
 Frames, all right-handed, lengths in mm:
 
@@ -21,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .tolerances import TOL, Tolerances
+from ..kinds import GraspType
+from ..tolerances import RULES, TOL, DesignRules, Tolerances
 
 AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 
@@ -66,12 +70,9 @@ class GraspPose:
     jaw_of_contact: tuple[int, ...]  # 1 or 2 per contact
     contacts_C: np.ndarray  # (k, 3)
     inward_C: np.ndarray  # (k, 3)
-    grasp_type: str
+    grasp_type: GraspType
     axis_tilt_deg: float  # angle of the closing axis out of the plane normal to the approach
     table_z_C: float  # the table plane in C (z grows towards the table)
-
-    def to_W(self, pts_C: np.ndarray) -> np.ndarray:
-        return np.asarray(pts_C) @ self.R.T + self.origin_W
 
     def to_C(self, pts_W: np.ndarray) -> np.ndarray:
         return (np.asarray(pts_W) - self.origin_W) @ self.R
@@ -87,22 +88,68 @@ class Infeasible(Exception):
     """A grasp set the gripper cannot realise; the message is the reason, recorded per set."""
 
 
+def _splits(k: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """The ways to share k contacts between jaw 1 (left) and jaw 2 (right)."""
+    if k == 2:
+        return [((0,), (1,)), ((1,), (0,))]
+    if k == 3:
+        splits = [((a, b), (c,)) for c in range(3) for a, b in [tuple(i for i in range(3) if i != c)]]
+        return splits + [((c,), (a, b)) for (a, b), (c,) in splits]
+    raise Infeasible(f"a two-jaw gripper realises 2 or 3 contacts, not {k}")
+
+
+def _axis_ok(d: np.ndarray, approach_from: np.ndarray, tol: Tolerances) -> np.ndarray:
+    """The closing axis ``d`` (..., 3) lies within the tolerance of the plane normal to the approach."""
+    limit = np.sin(np.radians(tol.approach_perp_deg))
+    return np.abs(d @ approach_from) <= limit * np.linalg.norm(d, axis=-1) + 1e-12
+
+
+def _undercut_ok(inward: np.ndarray, approach_from: np.ndarray, rules: DesignRules) -> np.ndarray:
+    """No contact on a surface facing away from the approach by more than ``undercut_deg``."""
+    return inward @ approach_from <= np.sin(np.radians(rules.undercut_deg))
+
+
+#: what :func:`screen` returns for each set: 0 realisable, else the first rule it breaks
+SCREEN_REASONS = {
+    1: "its closing axis is more than {tilt:g} deg out of the plane normal to the approach",
+    2: "a contact sits on a surface facing away from the approach by more than {undercut:g} deg",
+}
+
+
+def screen(points: np.ndarray, inward: np.ndarray, combos: np.ndarray, setup: Setup, tol: Tolerances = TOL,
+           rules: DesignRules = RULES) -> np.ndarray:
+    """The feasibility rules that need no layout, for many sets at once.
+
+    points, inward : (n, 3); combos : (s, k) int.  Returns (s,) int: 0 where the gripper can
+    realise the set, else the key of :data:`SCREEN_REASONS` of the first rule it breaks.
+    """
+    P = points[combos]
+    a = setup.approach_from
+    if combos.shape[1] == 2:
+        axes = [P[:, 1] - P[:, 0]]
+    else:
+        axes = [P[:, k] - 0.5 * (P[:, (k + 1) % 3] + P[:, (k + 2) % 3]) for k in range(3)]
+    axis = np.zeros(len(combos), dtype=bool)
+    for d in axes:  # some split of the contacts between the jaws
+        axis |= _axis_ok(d, a, tol)
+    under = np.all(_undercut_ok(inward[combos], a, rules), axis=1)
+    return np.where(~axis, 1, np.where(~under, 2, 0))
+
+
+def screen_reason(code: int, tol: Tolerances = TOL, rules: DesignRules = RULES) -> str:
+    return SCREEN_REASONS[int(code)].format(tilt=tol.approach_perp_deg, undercut=rules.undercut_deg)
+
+
 def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Setup,
-          tol: Tolerances = TOL) -> GraspPose:
+          tol: Tolerances = TOL, rules: DesignRules = RULES) -> GraspPose:
     """The grasp pose of a 2- or 3-contact set, or :class:`Infeasible` with the reason."""
     P = np.asarray(points_W, dtype=float)
     N = np.asarray(inward_W, dtype=float)
     z = -setup.approach_from  # C's z points from the gripper down to the table
     k = len(P)
-    if k == 2:
-        splits = [((0,), (1,)), ((1,), (0,))]
-    elif k == 3:
-        splits = [((a, b), (c,)) for c in range(3) for a, b in [tuple(i for i in range(3) if i != c)]]
-        splits += [((c,), (a, b)) for (a, b), (c,) in splits]
-    else:
-        raise Infeasible(f"a two-jaw gripper realises 2 or 3 contacts, not {k}")
     best, best_score, reason = None, -np.inf, "no jaw assignment pushes every contact"
-    for left, right in splits:
+    least_tilt = np.inf
+    for left, right in _splits(k):
         axis = P[list(right)].mean(axis=0) - P[list(left)].mean(axis=0)
         along = float(axis @ z)
         flat = axis - along * z
@@ -111,21 +158,30 @@ def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Se
             continue
         x = flat / np.linalg.norm(flat)
         tilt = float(np.degrees(np.arctan2(abs(along), np.linalg.norm(flat))))
+        if not _axis_ok(axis, setup.approach_from, tol):
+            least_tilt = min(least_tilt, tilt)
+            continue
         # jaw 1 (-x) pushes its contacts towards +x for an external grasp, -x for an internal one
-        sign = 1.0 if grasp_type != "internal" else -1.0
+        sign = 1.0 if grasp_type != GraspType.INTERNAL else -1.0
         push = [sign * (N[i] @ x) for i in left] + [-sign * (N[i] @ x) for i in right]
         score = min(push) - 0.01 * tilt
         if score > best_score:
             best_score, best = score, (left, right, x, tilt, push)
     if best is None:
+        if np.isfinite(least_tilt):
+            raise Infeasible(f"closing axis {least_tilt:.1f} deg out of the plane normal to the approach "
+                             f"(limit {tol.approach_perp_deg:g} deg)")
         raise Infeasible(reason)
     left, right, x, tilt, push = best
-    if tilt > tol.approach_perp_deg:
-        raise Infeasible(f"closing axis {tilt:.1f} deg out of the plane normal to the approach "
-                         f"(limit {tol.approach_perp_deg:g} deg)")
-    if min(push) < 0.2:
+    if min(push) < rules.min_push_cos:
         raise Infeasible("a contact's force is nearly perpendicular to the jaw motion "
                          f"(cosine {min(push):.2f}); the jaw cannot press it")
+    facing = N @ setup.approach_from
+    if not np.all(_undercut_ok(N, setup.approach_from, rules)):
+        i = int(np.argmax(facing))
+        raise Infeasible(f"contact {i + 1} faces away from the approach by {np.degrees(np.arcsin(min(1.0, facing[i]))):.0f} "
+                         f"deg (limit {rules.undercut_deg:g} deg): a fingertip coming from the approach side cannot "
+                         f"reach under it")
     y = np.cross(z, x)
     R = np.column_stack([x, y, z])
     centre_x = 0.5 * (P[list(left)].mean(axis=0) + P[list(right)].mean(axis=0))
@@ -139,7 +195,7 @@ def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Se
     # C's z is -approach_from: the table plane (q . a = height) sits at z = origin . a - height
     table_z = float(origin @ setup.approach_from - setup.table_height_mm)
     for i in range(k):
-        if table_z - Pc[i, 2] < 0.5:
+        if table_z - Pc[i, 2] < rules.min_contact_above_table_mm:
             raise Infeasible(f"contact {i + 1} is {table_z - Pc[i, 2]:.2f} mm above the table; "
                              f"a fingertip cannot reach under it")
-    return GraspPose(R, origin, jaw, Pc, Nc, grasp_type, tilt, table_z)
+    return GraspPose(R, origin, jaw, Pc, Nc, GraspType(grasp_type), tilt, table_z)

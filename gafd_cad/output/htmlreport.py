@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import render
+from .export import FINGER_RGB, HOUSING_RGB, PART_RGB
 
 SET_COLOURS = [(0.85, 0.1, 0.1), (0.1, 0.45, 0.85), (0.1, 0.65, 0.2), (0.8, 0.45, 0.0), (0.55, 0.2, 0.7)]
 
@@ -40,19 +41,19 @@ def _centred(items, c):
 
 def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
     """Data URIs of every picture, keyed by figure name."""
-    from .occ import mesh
+    from ..occ import build, mesh
 
     cloud = arr.cloud
     V, F = cloud.mesh_nodes, cloud.mesh_triangles
     size = float(np.linalg.norm(arr.part.size_mm))
     c = 0.5 * (arr.part.bbox_mm[0] + arr.part.bbox_mm[1])
-    part_item = render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.55)
+    part_item = render.MeshItem(V, F, PART_RGB, 0.55)
     out = {}
     pts, nrm = cloud.points[sample_idx], cloud.normals[sample_idx]
     items = [part_item, render.PointsItem(pts, (0.1, 0.3, 0.9), size * 0.08, nrm, size * 0.06)]
     out["samples"] = _png(render.Scene(_centred(items, c)),
                           render.View(direction=(1, -1.3, 0.9), title=f"{len(pts)} sampled points and normals"))
-    items = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.35)]
+    items = [render.MeshItem(V, F, PART_RGB, 0.35)]
     for g, col in zip(report["grasps"][:5], SET_COLOURS):
         P = np.array([x["position_mm"] for x in g["contacts"]])
         seg = np.array([[P[i], P[(i + 1) % len(P)]] for i in range(len(P) if len(P) > 2 else 1)])
@@ -63,10 +64,10 @@ def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
     if design is not None:
         M = design.pose.matrix_C_to_W()
         # the part half transparent: the tips of an internal grasp sit inside it
-        fitems = [render.MeshItem(V, F, (0.95, 0.62, 0.20), 0.5)]
-        for (params, solid), col in zip(design.fingers, ((0.25, 0.50, 0.85), (0.20, 0.65, 0.50))):
-            fv, ff = mesh.shape_mesh(solid, max(0.02, size * 5e-4))
-            fitems.append(render.MeshItem(fv @ M[:3, :3].T + M[:3, 3], ff, col, 1.0, True))
+        fitems = [render.MeshItem(V, F, PART_RGB, 0.5)]
+        for b in design.fingers:
+            fv, ff = mesh.shape_mesh(b.solid, max(0.02, size * 5e-4))
+            fitems.append(render.MeshItem(fv @ M[:3, :3].T + M[:3, 3], ff, FINGER_RGB[b.params.jaw], 1.0, True))
         # views in the grasp's own frame: across the closing axis (both fingers side by side),
         # along it, and down the approach
         x, y, z = (M[:3, i] for i in range(3))
@@ -76,13 +77,10 @@ def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
             out[f"fingers_{name}"] = _png(render.Scene(_centred(fitems, c)),
                                           render.View(direction=tuple(view), up=tuple(upv),
                                                       title=f"fingers at the grasp pose: {name}"))
-        from .layout import _gripper_boxes
-        from .occ import build
-
         citems = list(fitems)
-        for nm, lo, hi in _gripper_boxes(arr.gripper, design.layout["jaw_grasp_mm"], design.layout["standoff_mm"]):
-            bv, bf = mesh.shape_mesh(build.box(lo, hi), 1.0)
-            citems.append(render.MeshItem(bv @ M[:3, :3].T + M[:3, 3], bf, (0.5, 0.5, 0.55), 0.25))
+        for box in design.layout.boxes(arr.gripper):
+            bv, bf = mesh.shape_mesh(build.box(box.lo, box.hi), 1.0)
+            citems.append(render.MeshItem(bv @ M[:3, :3].T + M[:3, 3], bf, HOUSING_RGB, 0.25))
         out["clash"] = _png(render.Scene(_centred(citems, c)),
                             render.View(direction=tuple(y + 0.5 * x - 0.6 * z), up=tuple(-z),
                                         title="clash check: part, fingers, jaws, housing"))
@@ -114,7 +112,8 @@ window.addEventListener('load', function () {
 </script>"""
 
 
-def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None) -> None:
+def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, clash_doc: dict | None = None) -> None:
+    """report.html from report.json's dictionary, the clash report's and the design's solids."""
     figs = figures(arr, sample_idx, report, design)
     p, c, s = report["part"], report["contact"], report["synthesis"]
     parts = [f"<h1>gafd-cad: {html.escape(Path(p['file']).name)}</h1>",
@@ -147,9 +146,7 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None) ->
         parts.append(_table(rows, ["finger", "file", "volume mm3", "mass g", "length mm", "footprint mm2"]))
         parts.append("<h2>Collision detection (seed Fig. 9)</h2>")
         parts.append(_img(figs["clash"], "clash check scene"))
-        import json
-
-        clash = json.loads((path.parent / "clash_report.json").read_text())
+        clash = clash_doc
         rows = [[f"{q['a']} / {q['b']}", q["checked_poses"],
                  "-" if q["min_distance_mm"] is None else f"{q['min_distance_mm']:.2f}", q["min_distance_pose"],
                  f"{q['max_interference_mm3']:.3g}", q["verdict"]] for q in clash["pairs"]]

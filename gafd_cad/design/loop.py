@@ -1,0 +1,190 @@
+"""The finger design loop (seed 3.3, 4.3 and Fig. 2, lower half): take the best grasp set,
+check the gripper can realise it, lay out and build both fingers, check for clashes; on an
+infeasible set, a failed OpenCascade operation or a clash take the next set and start over, up
+to ``max_attempts``.
+
+Hands on a :class:`LoopResult`: the :class:`Design` (the two finger solids in the grasp frame,
+their parameters, the pose, the clash results), or none, and every :class:`Attempt` with its
+outcome and reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from ..arrange import Arrangement
+from ..grasp.ranking import GraspCandidate
+from ..kinds import Outcome, Verdict
+from ..options import DesignOptions
+from ..tolerances import RULES, TOL, Tolerances
+from . import clash
+from .clip import PartMesh
+from .finger import Built
+from .finger import build as build_finger
+from .layout import Layout, lay_out
+from .payload import Payload
+from .pose import GraspPose, Infeasible, Setup, place
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    grasp_id: str
+    rank: int
+    epsilon: float
+    outcome: Outcome
+    reason: str
+    seconds: float = 0.0
+    notes: tuple[str, ...] = ()  # what the design approximated (the stroke shadow)
+
+    def to_dict(self) -> dict:
+        d = dict(grasp_id=self.grasp_id, rank=self.rank, epsilon=self.epsilon, outcome=self.outcome,
+                 reason=self.reason, seconds=round(self.seconds, 3))
+        if self.notes:
+            d["notes"] = list(self.notes)
+        return d
+
+
+@dataclass(frozen=True)
+class Design:
+    """One clash-free (or, inside the loop, checked) design at a grasp pose, in C."""
+
+    grasp: GraspCandidate
+    pose: GraspPose
+    layout: Layout
+    fingers: tuple[Built, ...]
+    part_C: object = field(repr=False)
+    setup: Setup
+    options: DesignOptions
+    scene: clash.Scene = field(repr=False)
+    pairs: tuple[clash.PairResult, ...]
+    poses: tuple[clash.Pose, ...]
+    step_mm: float
+    lift_mm: float
+    attempts: tuple[Attempt, ...] = ()
+    payload: Payload | None = None
+    notes: tuple[str, ...] = ()
+
+    @property
+    def verdict(self) -> Verdict:
+        return clash.verdict(list(self.pairs))
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    design: Design | None
+    attempts: tuple[Attempt, ...]
+
+
+#: what to try when most attempts failed for one kind of reason
+_HINTS = (("stroke", "a gripper with a longer stroke"), ("long", "a gripper that allows longer fingers"),
+          ("too narrow", "an external grasp (--grasp external) or a gripper with slimmer jaws"),
+          ("closing axis", "another --approach"), ("table", "another --table-height or --approach"),
+          ("route", "another --approach or gripper"), ("vs", "another --approach, or move the obstacles"))
+
+
+def no_design_message(attempts) -> str:
+    """One line: how many sets were tried, the commonest reason with an example, what to try."""
+    if not attempts:
+        return "no grasp set was tried before the deadline; allow more time (--timeout)"
+    kinds: dict[str, list] = {}
+    for a in attempts:
+        word = next((w for w, _ in _HINTS if w in a.reason), a.outcome)
+        kinds.setdefault(word, []).append(a)
+    word, group = max(kinds.items(), key=lambda kv: len(kv[1]))
+    hint = dict(_HINTS).get(word, "more --points or --max-attempts, another --approach or gripper")
+    return (f"none of the {len(attempts)} best grasp sets gave clash-free fingers; {len(group)} of them because "
+            f"{group[0].grasp_id}: {group[0].reason}; try {hint}")
+
+
+def part_in_C(part_solid, pose: GraspPose):
+    from ..occ import transform
+
+    return transform.transformed(part_solid, np.linalg.inv(pose.matrix_C_to_W()))
+
+
+def _first_line(e: BaseException) -> str:
+    lines = str(e).strip().splitlines()
+    return lines[0][:120] if lines else type(e).__name__
+
+
+def _build(params, part_C, grown) -> Built:
+    from ..occ import OCC_ERRORS
+
+    try:
+        return build_finger(params, part_C, grown)
+    except OCC_ERRORS as e:
+        raise Infeasible(f"{params.name}: OpenCascade could not build it ({_first_line(e)})") from None
+
+
+def try_grasp(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOptions, tol: Tolerances = TOL,
+              payload: Payload | None = None) -> Design:
+    """Design fingers for one grasp set; raises Infeasible or returns a Design with clash results."""
+    from ..occ import OCC_ERRORS, build, transform
+
+    pose = place(grasp.points, grasp.inward, grasp.type, setup, tol)
+    part_C = part_in_C(arr.part.solid, pose)
+    pmesh = PartMesh(pose.to_C(arr.cloud.mesh_nodes), arr.cloud.mesh_triangles, part_C)
+    lay = lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, opts)
+    grown = None
+    if opts.clearance_mm > 0:
+        try:
+            grown = build.offset_solid(part_C, opts.clearance_mm)
+        except OCC_ERRORS:
+            grown = None  # each finger grows the part near its tips instead
+    fingers = tuple(_build(params, part_C, grown) for params in lay.fingers)
+    step = RULES.clash_step_fraction * lay.thinnest_mm(arr.gripper)
+    defl = max(RULES.scene_deflection_min_mm, min(RULES.scene_deflection_max_mm, step * RULES.scene_deflection_per_step))
+    W_to_C = np.linalg.inv(pose.matrix_C_to_W())
+    obstacles = [(o.name, transform.transformed(o.solid, W_to_C)) for o in arr.obstacles]
+    scene = clash.build_scene([(b.params.name, b.params.jaw, b.solid) for b in fingers], part_C, lay.boxes(arr.gripper),
+                              lay.jaw_grasp_mm, pose.table_z_C, defl, tol, obstacles, opts.gap_mm)
+    finger_bottom = max(float(np.max(s.vertices[:, 2])) for s in scene.solids.values() if s.kind == "finger")
+    part_top = float(np.min(scene.solids["workpiece"].vertices[:, 2]))
+    lift = max(0.0, finger_bottom - part_top) + 2 * opts.gap_mm
+    poses = clash.motion_poses(lay.jaw_grasp_mm, lay.jaw_approach_mm, lift, step)
+    pairs = scene.check(clash.clash_pairs(list(scene.solids)), poses)
+    notes = tuple(n for b in fingers for n in b.notes)
+    return Design(grasp, pose, lay, fingers, part_C, setup, opts, scene, tuple(pairs), tuple(poses), step, lift,
+                  payload=payload, notes=notes)
+
+
+def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempts: int = 20, tol: Tolerances = TOL,
+        progress=None, opts_for: Callable | None = None, payloads: dict | None = None) -> LoopResult:
+    """Fig. 2's loop: the best set first; on an infeasible set, a failed OpenCascade operation or a
+    clash, the next one.  ``payloads``: the payload check by (grasp type, contact count)."""
+    from ..occ import OCC_ERRORS
+
+    attempts: list[Attempt] = []
+    todo = list(ranked[:max_attempts])
+    for i, g in enumerate(todo):
+        t0 = time.perf_counter()
+        d, notes = None, ()
+        try:
+            pl = (payloads or {}).get((g.type, len(g.points)))
+            d = try_grasp(g, arr, setup, opts_for(g) if opts_for else opts, tol, pl)
+            notes = d.notes
+            bad = [p for p in d.pairs if p.verdict == Verdict.CLASH]
+            if bad:
+                outcome = Outcome.CLASH
+                reason = "; ".join(clash.clash_reason(p) for p in bad)
+            else:
+                outcome, reason = Outcome.DESIGNED, "clear"
+        except Infeasible as e:
+            outcome, reason = Outcome.INFEASIBLE, str(e)
+        except OCC_ERRORS as e:  # an offset, a mesh, a boolean of the clash check OpenCascade could not do
+            outcome, reason = Outcome.INFEASIBLE, f"OpenCascade failed on this grasp set ({_first_line(e)})"
+        attempts.append(Attempt(g.id, g.rank, g.epsilon, outcome, reason, time.perf_counter() - t0, notes))
+        if outcome != Outcome.DESIGNED:
+            log.info("%s: %s: %s", g.id, outcome, reason)
+        if progress:
+            progress(len(todo) if outcome == Outcome.DESIGNED else i + 1, len(todo))
+        if outcome == Outcome.DESIGNED:
+            return LoopResult(replace(d, attempts=tuple(attempts)), tuple(attempts))
+    return LoopResult(None, tuple(attempts))

@@ -1,0 +1,88 @@
+"""The options of a run, and the one place their defaults are written.
+
+The CLI reads its defaults from these dataclasses (:data:`DEFAULTS`), the FreeCAD macro passes
+options through the CLI, and the library and the tests build :class:`Options` directly.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import MISSING, dataclass, field, fields
+from pathlib import Path
+
+from .kinds import GraspChoice, Kernel, Method, TorsionModel
+from .tolerances import RULES
+
+#: largest number of grasp sets evaluated; above it sets are sampled uniformly
+DEFAULT_BUDGET = 20_000_000
+DEFAULT_GRIPPER = "robotiq_2f85"
+DEFAULT_PART_MATERIAL = "abs"
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """What shapes the fingers (the design stage's subset of :class:`Options`)."""
+
+    tip_width_mm: float | None = None  # along y (across the closing axis); default from the part's size
+    tip_height_mm: float | None = None  # along the approach
+    tip_depth_mm: float | None = None  # how far the tip block reaches into the part side of the contact
+    clearance_mm: float = 0.0  # offset of the imprint (0: the exact contour)
+    position_error_mm: float = 1.0  # lead-in chamfers let the part self-centre within this error
+    section_mm: tuple[float, float] | None = None  # body (thickness, width)
+    gap_mm: float = 1.0  # free space kept between the fingers and anything they must not touch
+    jaw_reserve_mm: float = RULES.jaw_reserve_mm  # stroke kept in hand beyond the grasp
+    tip_to_part_top: bool = False  # the tip blocks stop at the part's top (envelope blocks)
+
+
+@dataclass(frozen=True)
+class Options:
+    part: Path
+    gripper: str | None = None  # a template name or a YAML path; None: DEFAULT_GRIPPER
+    out: Path | None = None
+    points: int = 100
+    seed: int = 0
+    grasp: GraspChoice = GraspChoice.AUTO
+    finger_material: str | None = None  # None: the gripper's default finger material
+    part_material: str = DEFAULT_PART_MATERIAL
+    mu: float | None = None
+    cone_edges: int = 8
+    torsion_model: TorsionModel = TorsionModel.WINKLER
+    deflection_mm: float | None = None
+    solid: int | None = None
+    top_k: int = 20
+    budget: int = DEFAULT_BUDGET
+    kernel: Kernel = Kernel.FAST
+    workers: int = 0  # 0: every core (resolve_workers)
+    force: bool = False
+    grasp_only: bool = False
+    approach: str = "+z"  # the side the gripper comes from
+    table_height_mm: float | None = None  # along the approach axis; default: the part's lowest point
+    max_attempts: int = 20
+    design: DesignOptions = field(default_factory=DesignOptions)
+    safety_factor: float = 2.0
+    acceleration_m_s2: float = 0.0
+    obstacles: tuple[Path, ...] = ()  # STEP files of fixtures or neighbouring parts, in the part's frame
+    html: bool = True  # write report.html
+    method: Method = Method.GAFD
+
+    def out_dir(self) -> Path:
+        return Path(self.out) if self.out else Path("gafd_out") / Path(self.part).stem
+
+
+def _defaults(cls) -> dict:
+    out = {}
+    for f in fields(cls):
+        if f.default is not MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not MISSING:
+            out[f.name] = f.default_factory()
+    return out
+
+
+#: every default of :class:`Options` and :class:`DesignOptions` by field name
+DEFAULTS: dict = {**_defaults(Options), **_defaults(DesignOptions)}
+
+
+def resolve_workers(workers: int) -> int:
+    """Processes for the grasp kernel: ``workers`` when positive, every core for 0."""
+    return int(workers) if workers > 0 else (os.cpu_count() or 1)

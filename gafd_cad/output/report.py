@@ -1,0 +1,181 @@
+"""report.json, assembled in this one place from what the stages hand on, its tabular
+companions (``samples.csv``, ``grasps.csv``) and the short human summary printed on stdout.
+report.html (:mod:`.htmlreport`) is built from the same dictionary."""
+
+from __future__ import annotations
+
+import csv
+import json
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..arrange import Arrangement
+from ..design.loop import Design
+from ..grasp.ranking import Synthesis
+from ..kinds import plain
+from ..options import Options
+
+SCHEMA_VERSION = 1
+
+
+def versions() -> dict:
+    from importlib import metadata
+
+    out = {"gafd_cad": __version__, "python": platform.python_version()}
+    for dist in ("numpy", "scipy", "cadquery", "cadquery-ocp", "python-fcl", "pyyaml", "jsonschema"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def fmt(x: float) -> str:
+    """Shortest text that reads back to the same float (CSV cells)."""
+    return repr(float(x))
+
+
+def write_samples(path: Path, point_ids: np.ndarray, face_ids: np.ndarray, points: np.ndarray,
+                  normals: np.ndarray) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["point_id", "face_id", "x", "y", "z", "nx", "ny", "nz"])
+        for pid, fid, p, n in zip(point_ids, face_ids, points, normals):
+            w.writerow([int(pid), int(fid), *map(fmt, p), *map(fmt, n)])
+
+
+def write_grasps(path: Path, rows: list[dict], k: int) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["rank", "set_id", *[f"point_{i + 1}" for i in range(k)], *[f"surface_{i + 1}" for i in range(k)],
+                    "type", "epsilon"])
+        for g in rows:
+            w.writerow([g["rank"], g["id"], *[f"P-{c['point_id']}" for c in g["contacts"]],
+                        *[f"S-{c['face_id']}" for c in g["contacts"]], g["type"], fmt(g["epsilon"])])
+
+
+def write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(plain(data, json_floats=True), indent=2, sort_keys=False) + "\n")
+
+
+def build(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: Synthesis, grasps: list[dict],
+          warnings: list[str]) -> dict:
+    """report.json up to the grasp stage: the part, gripper, contact model, cloud and ranking."""
+    part, cloud, cm = arr.part, arr.cloud, arr.contact
+    g = arr.gripper
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "tool": "gafd-cad",
+        "versions": versions(),
+        "output": str(opts.out_dir().resolve()),
+        "part": {
+            "file": str(part.file),
+            "solid": part.solid_index,
+            "solids_in_file": part.solid_count,
+            "length_units": part.length_units[0].lower() if part.length_units else "unknown",
+            "converted_from": part.converted_from,
+            "volume_mm3": part.volume_mm3,
+            "area_mm2": part.area_mm2,
+            "material": arr.part_material.name,
+            "density_g_cm3": arr.part_material.density_g_cm3,
+            "mass_g": arr.mass_g,
+            "bbox_mm": {"min": part.bbox_mm[0].tolist(), "max": part.bbox_mm[1].tolist(),
+                        "size": part.size_mm.tolist()},
+            "center_of_mass_mm": part.center_of_mass_mm.tolist(),
+            "faces": len(part.faces),
+            "reachable_faces": len(part.reachable_face_ids),
+            "healing": list(part.healing),
+        },
+        "gripper": {
+            "name": g.name, "file": g.file, "stroke_per_jaw_mm": g.stroke_per_jaw_mm,
+            "grip_force_n": [g.grip_force_min_n, g.grip_force_max_n], "max_payload_kg": g.max_payload_kg,
+            "max_finger_length_mm": g.max_finger_length_mm, "unverified": list(g.unverified),
+        },
+        "contact": {
+            "model": cm.model, "mu": cm.mu, "mu_source": cm.mu_source, "min_contacts": cm.min_contacts,
+            "cone_edges": cm.cone_edges, "torque_length_mm": cm.torque_length_mm,
+            "torsion_lever_mm": cm.torsion_lever_mm, "torsion_model": cm.torsion_model,
+            "patch_radius_mm": cm.patch_radius_mm, "finger_material": cm.finger_material,
+            "part_material": cm.part_material, "wrench_space": "L1",
+            "wrenches_per_contact": cm.wrenches_per_contact,
+        },
+        "cloud": {"points": len(cloud), "candidates": int(np.count_nonzero(cloud.candidate)),
+                  "mesh_nodes": len(cloud.mesh_nodes), "mesh_triangles": len(cloud.mesh_triangles),
+                  "deflection_mm": cloud.deflection_mm, "probe_radius_mm": cloud.probe_radius_mm,
+                  "edge_clearance_mm": cloud.edge_clearance_mm},
+        "synthesis": {
+            "points": syn.points, "seed": opts.seed, "k": syn.k, "sets": syn.sets_considered,
+            "sets_total": syn.sets_total, "sampled": syn.sampled, "budget": syn.budget,
+            "force_closure_sets": syn.force_closure_sets, "force_closure_by_type": syn.force_closure_by_type,
+            "grasp_filter": syn.grasp_filter, "kernel": syn.kernel, "hulls": syn.hulls,
+            **({"kernel_stats": syn.kernel_stats()} if syn.stats else {}),
+        },
+        "grasps": grasps,
+        "warnings": list(warnings),
+    }
+
+
+def add_design(rep: dict, opts: Options, arr: Arrangement, d: Design, fingers: list[dict], clash_doc: dict,
+               metrics: dict, candidates: int, syn: Synthesis) -> None:
+    """The design, clash and payload sections (``fingers``: :func:`.export.write_fingers`;
+    ``candidates``: how many grasp sets the design loop was offered)."""
+    lay = d.layout
+    rep["design"] = {
+        "method": opts.method,
+        "grasp_id": d.grasp.id, "attempts": len(d.attempts), "grasp_type": d.grasp.type,
+        "epsilon": d.grasp.epsilon, "fingers": fingers,
+        "finger_material": arr.finger_material.name,
+        "jaw_grasp_mm": lay.jaw_grasp_mm, "jaw_approach_mm": lay.jaw_approach_mm,
+        "standoff_mm": lay.standoff_mm, "approach_from": d.setup.approach_from.tolist(),
+        "table_height_mm": d.setup.table_height_mm,
+        "tip_mm": dict(zip(("width", "height", "depth_in"), lay.tip)),
+        "section_mm": dict(zip(("thickness", "width"), lay.section)),
+        "candidates": {"ranked": candidates, "force_closure_sets": syn.force_closure_sets},
+        "files": ["finger_1.step", "finger_2.step", "assembly.step", "finger_1.stl", "finger_2.stl", "params.yaml",
+                  "clash_report.json", "clash_report.md"],
+    }
+    pairs = clash_doc["pairs"]
+    rep["clash"] = {"verdict": clash_doc["verdict"], "pairs": len(pairs), "poses": clash_doc["motion"]["poses"],
+                    "step_mm": clash_doc["motion"]["step_mm"],
+                    "min_distance_mm": {f"{p['a']}/{p['b']}": p["min_distance_mm"] for p in pairs},
+                    "max_interference_mm3": max(p["max_interference_mm3"] for p in pairs)}
+    rep["payload"] = d.payload.to_dict()
+    m = dict(metrics)
+    m["finger_volume_mm3"] = sum(f["volume_mm3"] for f in fingers)
+    m["finger_mass_g"] = sum(f["mass_g"] for f in fingers)
+    m["footprint_mm2"] = sum(f["footprint_mm2"] for f in fingers)
+    m["required_force_n"] = d.payload.required_force_n
+    rep["design"]["metrics"] = m
+
+
+def summary(report: dict) -> str:
+    """A few lines for a person at a terminal."""
+    p, c, s = report["part"], report["contact"], report["synthesis"]
+    lines = [
+        f"part      {Path(p['file']).name}: {p['volume_mm3']:.1f} mm3, {p['mass_g']:.1f} g "
+        f"({p['material']}), bbox {' x '.join(f'{v:.1f}' for v in p['bbox_mm']['size'])} mm",
+        f"gripper   {report['gripper']['name']}",
+        f"contact   {c['model']} ({c['finger_material']} on {c['part_material']}, mu {c['mu']:g}), "
+        f"{c['min_contacts']} contacts",
+        f"grasp     {s['points']} points, {s['sets']} sets{' (sampled)' if s['sampled'] else ''}, "
+        f"{s['force_closure_sets']} force closure",
+    ]
+    if report["grasps"]:
+        best = report["grasps"][0]
+        lines.append(f"best      {best['id']} ({best['type']}) epsilon {best['epsilon']:.6g} on "
+                     + ", ".join(f"P-{x['point_id']}/S-{x['face_id']}" for x in best["contacts"]))
+    d = report.get("design")
+    if d:
+        lines.append(f"design    {d['grasp_id']} after {d['attempts']} attempt(s): clash {report['clash']['verdict']}; "
+                     + ", ".join(f"{f['file']} {f['mass_g']:.1f} g, {f['length_mm']:.1f} mm" for f in d["fingers"]))
+    if report.get("payload"):
+        pl = report["payload"]
+        lines.append(f"payload   needs {pl['required_force_n']:.3g} N of {pl['gripper_force_n']:.0f} N "
+                     f"({'ok' if pl['ok'] else 'NOT ENOUGH'})")
+    for w in report.get("warnings", []):
+        lines.append(f"warning   {w}")
+    lines.append(f"output    {report['output']}")
+    return "\n".join(lines)

@@ -1,0 +1,218 @@
+"""``--timeout``: a run that stops cleanly at its deadline, even inside a long OpenCascade call.
+
+Two layers.  In the process doing the work, :class:`Deadline` raises TimeoutExpired from
+SIGALRM, which unwinds every stage and removes the temporary output folder; while the output
+folder is being committed or removed (:data:`gafd_cad.output.outdir.CRITICAL`) the alarm only
+marks the deadline, so it never interrupts that cleanup half-way.  A signal waits for a long
+OpenCascade call to return to Python (OCP keeps the GIL), so the hard stop is
+:func:`supervise`: the work runs in a forked child, and the parent kills it at the deadline
+plus a grace period.  Where there is no fork, a watchdog thread is the fallback, which can only
+act when the call releases the GIL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import shutil
+import signal
+import sys
+import threading
+import time
+
+from .errors import ExitCode, TimeoutExpired
+from .output import outdir
+
+GRACE_S = 5.0
+
+_REPORT_LOCK = threading.Lock()
+_reported = False
+
+
+def reset() -> None:
+    """A run's own state, in case the CLI runs again in the same process."""
+    global _reported
+    _reported = False
+    Deadline.fired = ""
+
+
+def report_once() -> bool:
+    """True for the first caller only: the error line is printed once, by the main thread or
+    by the watchdog thread, whichever gets there first."""
+    global _reported
+    with _REPORT_LOCK:
+        first, _reported = not _reported, True
+        return first
+
+
+def timeout_message(seconds: float) -> str:
+    return f"stopped after --timeout {seconds:g} s; nothing was written: allow more time or fewer --points"
+
+
+class Deadline:
+    """``with Deadline(seconds):`` the work, in the process doing it."""
+
+    fired: str = ""  # the message, once the deadline has passed
+
+    def __init__(self, seconds: float | None, watchdog: bool = True):
+        self.seconds = seconds
+        self.watchdog = watchdog
+        self.message = timeout_message(seconds) if seconds else ""
+        self.critical_depth = 0
+
+    @contextlib.contextmanager
+    def critical(self):
+        """While the output folder is committed or removed the alarm does not raise."""
+        self.critical_depth += 1
+        try:
+            yield
+        finally:
+            self.critical_depth -= 1
+
+    def _fire(self, signum, frame):
+        Deadline.fired = self.message
+        if self.critical_depth == 0:
+            raise TimeoutExpired(self.message)
+
+    def __enter__(self):
+        if self.seconds:
+            self.alarm = hasattr(signal, "setitimer")  # not on Windows: the watchdog alone
+            if self.alarm:
+                self.old = signal.signal(signal.SIGALRM, self._fire)
+                signal.setitimer(signal.ITIMER_REAL, self.seconds)
+            self.done = threading.Event()
+            if self.watchdog or not self.alarm:
+                threading.Thread(target=self._watchdog, daemon=True).start()
+            self.old_critical, outdir.CRITICAL = outdir.CRITICAL, self.critical
+        return self
+
+    def _watchdog(self) -> None:
+        if self.done.wait(self.seconds + GRACE_S):
+            return
+        for tmp in list(outdir.ACTIVE):
+            shutil.rmtree(tmp, ignore_errors=True)
+        if report_once():
+            print(f"gafd-cad: error: {self.message}", file=sys.stderr, flush=True)
+        os._exit(int(ExitCode.TIMEOUT))
+
+    def __exit__(self, *exc):
+        if self.seconds:
+            self.done.set()
+            outdir.CRITICAL = self.old_critical
+            if self.alarm:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, self.old)
+        return False
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this process if its parent dies (PR_SET_PDEATHSIG)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))
+        except (OSError, AttributeError):
+            pass
+
+
+def can_supervise() -> bool:
+    return hasattr(os, "fork") and threading.current_thread() is threading.main_thread()
+
+
+def supervise(seconds: float, work, guard) -> int:
+    """Run ``guard(work)`` in a forked child and wait for it, ``seconds`` plus a grace at most.
+
+    At the deadline plus the grace the parent kills the child's process group (the child and
+    the grasp kernel's workers), removes the temporary folders the child announced on a pipe,
+    prints the one line and returns exit code 10.  SIGINT and SIGTERM are passed on to the
+    child, with the same grace; a child killed by a signal (a crash inside OpenCascade) is
+    reported as an internal error.
+    """
+    read_fd, write_fd = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child does the work, under its own SIGALRM deadline
+        code = int(ExitCode.INTERNAL)
+        try:
+            os.close(read_fd)
+            os.setpgid(0, 0)
+            _die_with_parent()
+            outdir.ANNOUNCE_FD = write_fd
+            code = guard(work)
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(code)
+    os.close(write_fd)
+    try:
+        os.setpgid(pid, pid)  # also here, so the group exists before any killpg
+    except OSError:
+        pass
+    announced = bytearray()
+    signalled: list[float] = []
+
+    def forward(signum, frame):
+        signalled.append(time.monotonic())
+        try:
+            os.killpg(pid, signum)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    old = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
+    stop_at = time.monotonic() + seconds + GRACE_S
+    why = ""
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            now = time.monotonic()
+            if signalled and now > signalled[0] + GRACE_S:
+                why = "interrupted"
+            elif now > stop_at:
+                why = "timeout"
+            if why:
+                try:
+                    os.killpg(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                _, status = os.waitpid(pid, 0)
+                break
+            ready, _, _ = select.select([read_fd], [], [], 0.1)
+            if ready:
+                announced += os.read(read_fd, 65536)
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    while True:  # what the child announced last
+        ready, _, _ = select.select([read_fd], [], [], 0)
+        chunk = os.read(read_fd, 65536) if ready else b""
+        if not chunk:
+            break
+        announced += chunk
+    os.close(read_fd)
+    code = os.waitstatus_to_exitcode(status)
+    if why or code < 0:
+        try:
+            os.killpg(pid, signal.SIGKILL)  # workers left behind by a crash
+        except (ProcessLookupError, PermissionError):
+            pass
+        for line in bytes(announced).splitlines():
+            shutil.rmtree(os.fsdecode(line), ignore_errors=True)
+    if why == "timeout":
+        print(f"gafd-cad: error: {timeout_message(seconds)}", file=sys.stderr, flush=True)
+        return int(ExitCode.TIMEOUT)
+    if why == "interrupted":
+        print("gafd-cad: interrupted; nothing was written", file=sys.stderr, flush=True)
+        return 130
+    if code < 0:
+        name = signal.Signals(-code).name if -code in signal.valid_signals() else str(-code)
+        print(f"gafd-cad: internal error: the run crashed inside a library ({name}); nothing was written "
+              f"(a bug; please report it with the input files)", file=sys.stderr, flush=True)
+        return int(ExitCode.INTERNAL)
+    return code

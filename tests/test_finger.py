@@ -1,0 +1,111 @@
+"""The finger's solids (design/finger.py): the stroke shadow cut against analytic volumes of a
+cylinder and a sphere, exact where OpenCascade sweeps every face and recorded as approximated
+where it cannot, the imprint's clearance, and a whole finger on a cube."""
+
+from __future__ import annotations
+
+import cadquery as cq
+import numpy as np
+import pytest
+from scipy import integrate
+
+from gafd_cad.design.finger import TipParams, tip_block, tip_shadow
+from gafd_cad.occ import build, topo
+
+R = 10.0
+
+
+def cut_by_shadow(tip: TipParams, part):
+    block = tip_block(tip)
+    shadow = tip_shadow(tip, part)
+    cut = build.cut(block, part)
+    for tool in shadow.tools:
+        cut = build.cut(cut, tool)
+    return topo.volume_props(cut)[0], shadow
+
+
+def tip_at(contact, depth, back, width, height) -> TipParams:
+    # the finger sits on the part's -x side and opens towards -x: its shadow is the part swept to +x
+    return TipParams(contact=list(contact), beta=-1.0, depth_in=depth, back=back, width=width, height=height,
+                     z_limit=1e9, clearance=0.0, chamfer=0.0)
+
+
+def test_shadow_of_a_cylinder_is_exact():
+    """Cylinder r = 10 along z; a 12 mm wide block 3 mm into it: what stays is the block left of
+    the cylinder's near half, x < -sqrt(r^2 - y^2), over its height."""
+    cyl = cq.Solid.makeCylinder(R, 40, cq.Vector(0, 0, -20)).wrapped
+    w, h, depth, back = 12.0, 8.0, 3.0, 6.0
+    vol, shadow = cut_by_shadow(tip_at((-R, 0, 0), depth, back, w, h), cyl)
+    x0 = -R - back
+    expected = h * integrate.quad(lambda y: -np.sqrt(R * R - y * y) - x0, -w / 2, w / 2, epsabs=1e-12)[0]
+    assert shadow.approximated == 0 and shadow.note == ""
+    assert vol == pytest.approx(expected, rel=1e-7)
+
+
+def test_shadow_of_a_sphere_is_exact_near_the_contact():
+    sph = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    w = h = 8.0
+    depth, back = 3.0, 6.0
+    vol, shadow = cut_by_shadow(tip_at((-R, 0, 0), depth, back, w, h), sph)
+    x0 = -R - back
+    expected = integrate.dblquad(lambda z, y: -np.sqrt(R * R - y * y - z * z) - x0, -w / 2, w / 2, -h / 2, h / 2,
+                                 epsabs=1e-10)[0]
+    assert shadow.approximated == 0
+    assert vol == pytest.approx(expected, rel=1e-6)
+
+
+def test_shadow_past_a_sphere_s_silhouette_is_exact():
+    """A block reaching past the sphere's equator (its silhouette seen along x): the sphere's face
+    folds back there; it is split at the silhouette's plane and its near half swept exactly."""
+    sph = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    w = h = 24.0  # wider than the sphere: its whole near half is in the block's window
+    depth, back = 12.0, 4.0  # the block reaches 2 mm past the sphere's centre
+    vol, shadow = cut_by_shadow(tip_at((-R, 0, 0), depth, back, w, h), sph)
+    x0, x1 = -R - back, -R + depth
+    # blocked: the sphere and all behind it, x > -sqrt(r^2 - rho^2), up to the block's end x1
+    expected = w * h * (x1 - x0) - (np.pi * R * R * x1 + 2 / 3 * np.pi * R ** 3)
+    assert shadow.approximated == 0
+    assert vol == pytest.approx(expected, rel=1e-7)
+
+
+def test_shadow_past_a_torus_silhouette_is_approximated_and_says_so():
+    """A torus's silhouette is not planar: where its face folds back in the block's window the
+    cut is approximated by shifted copies and the shadow says so, within 1 % of the exact one."""
+    Rt, rt = 10.0, 4.0
+    torus = cq.Solid.makeTorus(Rt, rt).wrapped
+    w, h, depth, back = 10.0, 12.0, 6.0, 4.0
+    vol, shadow = cut_by_shadow(tip_at((-Rt - rt, 0, 0), depth, back, w, h), torus)
+    x0, x1 = -Rt - rt - back, -Rt - rt + depth
+
+    def inside(z, y):  # the torus's leftmost point on the line (y, z), if the line meets it
+        if abs(z) >= rt:
+            return x1 - x0
+        rho = Rt + np.sqrt(rt * rt - z * z)
+        if rho <= abs(y):
+            return x1 - x0
+        return max(0.0, min(-np.sqrt(rho * rho - y * y), x1) - x0)
+
+    expected = integrate.dblquad(inside, -w / 2, w / 2, -h / 2, h / 2, epsabs=1e-6)[0]
+    assert shadow.approximated >= 1 and "approximated by shifted copies" in shadow.note
+    assert vol == pytest.approx(expected, rel=1e-2) and vol >= expected - 1e-6
+
+
+def test_clearance_grows_the_imprint():
+    """With --clearance the tip is cut by the part grown by that much (a hollow ball: its outer
+    shell is offset, the void does not matter)."""
+    from gafd_cad.design.finger import FingerParams, PlateParams
+    from gafd_cad.design.finger import build as build_finger
+
+    outer = cq.Solid.makeSphere(20.0, angleDegrees1=-90, angleDegrees2=90)
+    ball = outer.cut(cq.Solid.makeSphere(19.6, angleDegrees1=-90, angleDegrees2=90)).wrapped
+    tip = TipParams(contact=[-20.0, 0, 0], beta=-1.0, depth_in=3.0, back=6.0, width=8.0, height=8.0, z_limit=1e9,
+                    clearance=0.4, chamfer=0.0)
+    plate = PlateParams(lo=[-30.0, -5, -12], hi=[-26.0, 5, 12])
+    f = FingerParams(name="finger_1", jaw=1, tips=[tip], body=None, plate=plate, mount_frame_C=np.eye(4).tolist(),
+                     bridges=[[[-26.0, -4, -4], [-25.5, 4, 4]]])
+    grown = build.offset_solid(ball, 0.4)
+    built = build_finger(f, ball, grown)
+    assert topo.is_valid(built.solid)
+    d = topo.distance(built.solid, cq.Vertex.makeVertex(-20.0, 0, 0).wrapped)
+    assert d == pytest.approx(0.4, abs=1e-6)
+    assert build.common_volume(built.solid, ball) == 0.0

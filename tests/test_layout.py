@@ -1,0 +1,97 @@
+"""The finger layout (design/layout.py, clip.py, jaws.py) on parts whose answer is known: the
+exact slab clipping, free offsets, where the tips, jaws and gripper go for a cube, and the
+reasons a layout is refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import PARTS
+
+from gafd_cad.arrange.gripper import load_gripper
+from gafd_cad.arrange.load import load_part
+from gafd_cad.design.clip import PartMesh, clip_range, free_offset
+from gafd_cad.design.jaws import finger_length, gripper_boxes
+from gafd_cad.design.layout import lay_out
+from gafd_cad.design.loop import part_in_C
+from gafd_cad.design.pose import Infeasible, default_setup, place
+from gafd_cad.kinds import GraspType
+from gafd_cad.occ import mesh
+from gafd_cad.options import DesignOptions
+
+
+def test_clip_range_of_a_triangle_in_a_slab():
+    tri = np.array([[[0.0, 0, 0], [10, 0, 10], [0, 10, 0]]])  # z = x on this triangle
+    lo, hi, ok = clip_range(tri, 1, (0.0, 1.0), 0, (2.0, 4.0), 2)  # y in [0, 1], x in [2, 4]
+    assert ok[0] and lo[0] == pytest.approx(2.0) and hi[0] == pytest.approx(4.0)
+    _, _, ok = clip_range(tri, 1, (20.0, 21.0), 0, (2.0, 4.0), 2)  # misses the triangle
+    assert not ok[0]
+
+
+def test_free_offset_skips_intervals_and_keeps_the_gap():
+    iv = np.array([[0.0, 2.0], [4.0, 5.0]])
+    assert free_offset(iv, 0.0, 1.2, 0.5) == pytest.approx(5.5)  # [2.5, 3.7] comes too close to the second
+    assert free_offset(iv, 0.0, 1.0, 0.5) == pytest.approx(2.5)  # [2.5, 3.5] keeps the gap to both
+    assert free_offset(np.empty((0, 2)), 1.0, 3.0, 0.5) == 1.0
+
+
+@pytest.fixture(scope="module")
+def cube():
+    part = load_part(PARTS / "cube_20.step")
+    V, F = mesh.shape_mesh(part.solid, 0.05)
+    return part, V, F
+
+
+def cube_layout(cube, gripper: str, opts=DesignOptions(), z=10.0):
+    part, V, F = cube
+    P = np.array([[-10.0, 0, z], [10.0, 0, z]])
+    N = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    setup = default_setup(V, np.array([0.0, 0, 1]))
+    pose = place(P, N, GraspType.EXTERNAL, setup)
+    g = load_gripper(gripper)
+    return g, pose, lay_out(pose, g, PartMesh(pose.to_C(V), F, part_in_C(part.solid, pose)), part.size_mm, opts)
+
+
+@pytest.mark.parametrize("gripper", ["robotiq_2f85", "schunk_pgn_plus_p_80"])
+def test_cube_layout_puts_tips_on_the_contacts_within_the_stroke(cube, gripper):
+    g, pose, lay = cube_layout(cube, gripper)
+    for f in lay.fingers:
+        tip = f.tips[0]
+        lo, hi = tip.box()
+        c = np.asarray(tip.contact)
+        assert np.all(lo - 1e-9 <= c) and np.all(c <= hi + 1e-9)  # the block holds its contact
+        assert abs(c[0]) == pytest.approx(10.0)
+    reserve = max(1.0, 0.02 * g.stroke_per_jaw_mm)
+    assert g.jaw.position_closed_mm + reserve - 1e-9 <= lay.jaw_grasp_mm <= g.jaw.position_open_mm
+    assert lay.jaw_approach_mm == g.jaw.position_open_mm  # an external grasp comes in wide open
+    assert lay.opening_needed_mm <= g.stroke_per_jaw_mm
+    # the housing and jaws stay a gap above the cube's top (z = 0 in C is the contacts' height:
+    # the cube's top is 10 mm above them)
+    for box in gripper_boxes(g, lay.jaw_grasp_mm, lay.standoff_mm):
+        inside_xy = box.lo[0] < 10 and box.hi[0] > -10 and box.lo[1] < 10 and box.hi[1] > -10
+        if inside_xy:
+            assert box.hi[2] <= -10.0 - lay.gap_mm + 1e-6, box.name
+    assert all(0 < L <= g.max_finger_length_mm for L in (finger_length(g, f, lay.standoff_mm) for f in lay.fingers))
+
+
+def test_a_larger_tip_request_is_honoured(cube):
+    _, _, lay = cube_layout(cube, "robotiq_2f85", DesignOptions(tip_width_mm=12.0, tip_height_mm=9.0))
+    assert lay.tip[:2] == (12.0, 9.0)
+    assert all(t.width == 12.0 and t.height == 9.0 for f in lay.fingers for t in f.tips)
+
+
+def test_contacts_at_the_table_are_refused(cube):
+    with pytest.raises(Infeasible, match="table"):
+        cube_layout(cube, "robotiq_2f85", z=0.3)
+
+
+def test_a_part_wider_than_the_stroke_is_refused():
+    from gafd_cad.occ import build
+
+    solid = build.box([-75, -75, 0], [75, 75, 150])
+    V, F = mesh.shape_mesh(solid, 0.1)
+    P = np.array([[-75.0, 0, 75], [75.0, 0, 75]])
+    N = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    pose = place(P, N, GraspType.EXTERNAL, default_setup(V, np.array([0.0, 0, 1])))
+    with pytest.raises(Infeasible, match=r"150.0 mm apart, wider than the 85 mm the jaws open"):
+        lay_out(pose, load_gripper("robotiq_2f85"), PartMesh(pose.to_C(V), F), np.array([150.0] * 3), DesignOptions())
