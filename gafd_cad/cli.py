@@ -17,6 +17,16 @@ import threading
 from pathlib import Path
 
 from . import __version__, supervise
+from .cliargs import (
+    _floats,
+    _nonneg_float,
+    _Parser,
+    _positive_float,
+    _positive_int,
+    _verify_arguments,
+    build_rebuild_parser,
+    build_verify_parser,
+)
 from .errors import ExitCode, GafdError, UsageError
 from .kinds import GraspChoice, Kernel, Method, TorsionModel
 from .options import (
@@ -37,57 +47,13 @@ examples:
 
 other commands:
   gafd-cad rebuild params.yaml -o OUT   rebuild the fingers from an edited params.yaml
+  gafd-cad verify OUT                   verify a finished design in simulation again (see gafd-cad verify -h)
 
 exit codes: 0 ok, 1 internal error (a bug), 2 bad command line, 3 part file unreadable,
 4 part not a usable solid, 5 gripper/materials file problem, 6 no force-closure grasp,
-7 no clash-free design, 8 gripper cannot hold the part, 9 output folder problem, 10 timeout.
+7 no clash-free design, 8 gripper cannot hold the part, 9 output folder problem, 10 timeout,
+11 no design passed the verification (--require-verified).
 See README.md for the outputs."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit code 2
-        raise UsageError(f"{message}; see {self.prog} --help")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {v}")
-    return v
-
-
-def _number(strict: bool):
-    """An argparse type: a number > 0 (strict) or >= 0."""
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not (v > 0 if strict else v >= 0):
-            raise argparse.ArgumentTypeError(f"expected a number {'>' if strict else '>='} 0, got {text}")
-        return v
-
-    return parse
-
-
-_positive_float = _number(strict=True)
-_nonneg_float = _number(strict=False)
-
-
-def _floats(count: int):
-    def parse(text: str) -> tuple:
-        try:
-            vals = tuple(float(x) for x in text.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {count} numbers separated by a comma, got {text!r}") from None
-        if len(vals) != count or any(v <= 0 for v in vals):
-            raise argparse.ArgumentTypeError(f"expected {count} positive numbers separated by a comma, got {text!r}")
-        return vals
-
-    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +125,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"payload safety factor S (default {D['safety_factor']:g})")
     d.add_argument("--acceleration", type=_nonneg_float, default=D["acceleration_m_s2"], metavar="M_S2",
                    help="robot acceleration for the payload check (m/s2, default 0)")
+    v = p.add_argument_group("verification (MuJoCo: pick, lift, hold, shake under pose error)")
+    v.add_argument("--no-verify", action="store_true", help="skip the verification stage")
+    v.add_argument("--require-verified", action="store_true",
+                   help="a design that does not pass the verification is one more failed attempt: try the next set")
+    _verify_arguments(v, D)
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print report.json on stdout (no progress bars)")
     o.add_argument("--no-html", action="store_true", help="do not render report.html (saves a few seconds)")
@@ -170,15 +141,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def build_rebuild_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="gafd-cad rebuild", description="Rebuild the fingers of a params.yaml (edited or not).")
-    p.add_argument("params", type=Path, help="params.yaml written by a gafd-cad design run")
-    p.add_argument("-o", "--out", type=Path, required=True, help="output folder")
-    p.add_argument("--force", action="store_true", help="replace an earlier rebuild in the output folder")
-    p.add_argument("--json", action="store_true", help="print the rebuild summary as JSON")
-    p.add_argument("-q", "--quiet", action="store_true", help="print errors only")
-    p.add_argument("-v", "--verbose", action="store_true", help="log every step")
-    return p
+def _verify(argv: list[str]) -> int:
+    args = build_verify_parser().parse_args(argv)
+    _setup_logging(args.verbose, args.quiet or args.json)
+    from .errors import NotVerified
+    from .verify.folder import verify_folder
+    from .verify.outputs import lines
+    from .verify.stage import VerifyOptions
+
+    mm, deg = args.pose_error if args.pose_error else (None, 5.0)
+    opts = VerifyOptions(trials=args.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=args.min_success,
+                         seed=args.seed, grip_force_n=args.grip_force, workers=args.workers)
+    show = not (args.json or args.quiet) and sys.stderr.isatty()
+    v = verify_folder(args.out, opts, args.use_scene, _Bars(show)("verify"))
+    if args.json:
+        print(json.dumps(v.summary, indent=2, default=str))
+    elif not args.quiet:
+        print("\n".join(lines(v.summary)))
+        print(f"output    {Path(args.out).resolve() / 'verification.json'}")
+    if args.strict and v.summary["verdict"] != "pass":
+        raise NotVerified(f"the verdict is {v.summary['verdict']}, not pass ({v.summary['successes']}/"
+                          f"{v.summary['trials']} picks held); see {Path(args.out) / 'verification.json'}")
+    return 0
 
 
 def options_from(args: argparse.Namespace) -> Options:
@@ -195,7 +179,9 @@ def options_from(args: argparse.Namespace) -> Options:
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
         approach=args.approach, table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
-        html=not args.no_html, method=Method(args.method),
+        html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
+        pose_error=args.pose_error, min_success=args.min_success, require_verified=args.require_verified,
+        grip_force_n=args.grip_force,
     )
 
 
@@ -292,7 +278,7 @@ def _rebuild(argv: list[str]) -> int:
     return 0
 
 
-COMMANDS = {"rebuild": _rebuild}
+COMMANDS = {"rebuild": _rebuild, "verify": _verify}
 
 
 def _main(argv: list[str]) -> int:

@@ -25,6 +25,7 @@ class ExitCode(enum.IntEnum):
     PAYLOAD = 8  #: the gripper cannot hold the part (grip force or payload)
     OUTPUT = 9  #: output folder not writable, or holds an earlier result (use --force)
     TIMEOUT = 10  #: --timeout elapsed
+    NOT_VERIFIED = 11  #: --require-verified and no clash-free design passed the verification
 
 
 class GafdError(Exception):
@@ -67,6 +68,10 @@ class PayloadError(GafdError):
 
 class OutputError(GafdError):
     exit_code = ExitCode.OUTPUT
+
+
+class NotVerified(GafdError):
+    exit_code = ExitCode.NOT_VERIFIED
 
 
 class TimeoutExpired(GafdError):

@@ -56,10 +56,11 @@ class Mount(StrEnum):
 
 
 class Method(StrEnum):
-    """``--method``: GAFD fingertips at the best grasp set, or enveloping blocks."""
+    """``--method``: GAFD fingertips at the best grasp set, enveloping blocks, or flat pads at the same contacts."""
 
     GAFD = "gafd"
     ENVELOPE = "envelope"
+    PADS = "pads"  # flat rectangular pads at the GAFD contacts: the factory-tip baseline
 
 
 class Verdict(StrEnum):
@@ -73,6 +74,7 @@ class Outcome(StrEnum):
     DESIGNED = "designed"
     INFEASIBLE = "infeasible"
     CLASH = "clash"
+    UNVERIFIED = "unverified"  # clash-free, but the verification did not pass (--require-verified)
 
 
 def plain(x, json_floats: bool = False):

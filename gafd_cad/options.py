@@ -32,6 +32,7 @@ class DesignOptions:
     gap_mm: float = 1.0  # free space kept between the fingers and anything they must not touch
     jaw_reserve_mm: float = RULES.jaw_reserve_mm  # stroke kept in hand beyond the grasp
     tip_to_part_top: bool = False  # the tip blocks stop at the part's top (envelope blocks)
+    flat_tips: bool = False  # flat pads at the contacts, no imprint and no lead-in (--method pads)
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,13 @@ class Options:
     obstacles: tuple[Path, ...] = ()  # STEP files of fixtures or neighbouring parts, in the part's frame
     html: bool = True  # write report.html
     method: Method = Method.GAFD
+    # verification (the stage after the design)
+    verify: bool = True
+    trials: int = 50
+    pose_error: tuple[float, float] | None = None  # (mm, deg); None: twice --position-error, 5 deg
+    min_success: float = 0.95
+    require_verified: bool = False  # a design that does not pass is one more infeasible attempt
+    grip_force_n: float | None = None  # None: the template's minimum, or what the payload check asks if more
 
     def out_dir(self) -> Path:
         return Path(self.out) if self.out else Path("gafd_out") / Path(self.part).stem

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -23,10 +23,10 @@ from .arrange import Arrangement, arrange
 from .arrange.sample import select_points
 from .design import envelope, loop, payload, pose
 from .design.loop import Attempt, Design
-from .errors import NoFeasibleDesign, NoForceClosure, PayloadError, UsageError
+from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError, UsageError
 from .grasp import synthesis
 from .grasp.ranking import GraspCandidate, Synthesis, candidates
-from .kinds import ContactKind, GraspChoice, GraspType, Method
+from .kinds import ContactKind, GraspChoice, GraspType, Method, Outcome
 from .options import DEFAULTS, DesignOptions, Options
 from .output import report
 from .output.outdir import OutputFolder, inside
@@ -72,7 +72,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     designing = not opts.grasp_only
     setup = _setup(opts, arr) if designing else None
     mask = None
-    if designing and opts.method == Method.GAFD:
+    if designing and opts.method in (Method.GAFD, Method.PADS):
         def mask(combos: np.ndarray) -> np.ndarray:
             return pose.screen(pts, inward, combos, setup, tol) == 0
     t = time.perf_counter()
@@ -98,17 +98,25 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     rep = report.build(opts, arr, sample_idx, syn, [g.to_dict() for g in ranked], warnings)
 
     result = Result(rep, folder.target, arr, sample_idx, syn)
-    outcome = None
+    outcome, verification = None, None
     if designing:
         t = time.perf_counter()
         offered, payloads = _payloads(opts, arr, _offered(opts, arr, syn, sample_idx, setup, tol))
-        outcome = loop.run(arr, offered, setup, opts.design, opts.max_attempts, tol,
+        checked: dict = {}
+        accept = _acceptor(opts, arr, checked, progress) if opts.verify and opts.require_verified else None
+        outcome = loop.run(arr, offered, setup, _design_options(opts), opts.max_attempts, tol,
                            progress=progress("design attempts"), opts_for=_opts_for(opts, arr, setup),
-                           payloads=payloads)
+                           payloads=payloads, accept=accept)
         timings["design"] = time.perf_counter() - t
         if outcome.design is None:
+            if any(a.outcome == Outcome.UNVERIFIED for a in outcome.attempts):
+                raise NotVerified(loop.verified_message(outcome.attempts))
             raise NoFeasibleDesign(loop.no_design_message(outcome.attempts))
         result = Result(rep, folder.target, arr, sample_idx, syn, outcome.design, outcome.attempts)
+        if opts.verify:
+            t = time.perf_counter()
+            verification = checked.get(outcome.design.grasp.id) or _verify(opts, arr, outcome.design, progress)
+            timings["verify"] = time.perf_counter() - t
     # seconds are not part of the result: they go to timings_s, which a comparison leaves aside
     for key in [k for k in syn.stats if k.endswith("_s")]:
         timings[f"grasp_{key[:-2]}"] = syn.stats[key]
@@ -122,6 +130,11 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
         clash_doc = None
         if result.design is not None:
             clash_doc = _write_design(tmp, opts, arr, result.design, rep, syn, len(offered))
+        if verification is not None:
+            from .verify import outputs as vout
+
+            vout.write(tmp, verification, verification.spec, verification.summary["grip_force_n"])
+            rep["verification"] = verification.summary
         timings["export"] = time.perf_counter() - t
         if opts.html:
             from .output import htmlreport
@@ -130,11 +143,51 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
             timings["total"] = time.perf_counter() - t_start
             rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
             htmlreport.write(inside(tmp, "report.html"), arr, sample_idx, rep, result.design, clash_doc)
+            if verification is not None:
+                page = inside(tmp, "report.html")
+                page.write_text(vout.put_section(page.read_text(), vout.section(verification)))
             timings["report"] = time.perf_counter() - t
         timings["total"] = time.perf_counter() - t_start
         rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
         report.write_json(inside(tmp, "report.json"), rep)
     return result
+
+
+def _design_options(opts: Options) -> DesignOptions:
+    if opts.method == Method.PADS:
+        return replace(opts.design, flat_tips=True)
+    return opts.design
+
+
+def verify_options(opts: Options):
+    from .verify.stage import VerifyOptions
+
+    mm, deg = opts.pose_error if opts.pose_error else (None, 5.0)
+    return VerifyOptions(trials=opts.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=opts.min_success,
+                         seed=opts.seed, grip_force_n=opts.grip_force_n, workers=opts.workers)
+
+
+def _verify(opts: Options, arr: Arrangement, design: Design, progress):
+    """The verification stage on one design."""
+    from .verify import inputs, stage
+
+    log.info("verification: %s", design.grasp.id)
+    inp = inputs.from_design(arr, design, arr.finger_material.density_g_cm3)
+    return stage.verify(inp, verify_options(opts), progress(f"verify {design.grasp.id}"))
+
+
+def _acceptor(opts: Options, arr: Arrangement, checked: dict, progress):
+    """--require-verified: a clash-free design is accepted when its verification passes."""
+    def accept(design: Design) -> str | None:
+        v = _verify(opts, arr, design, progress)
+        checked[design.grasp.id] = v
+        s = v.summary
+        if s["verdict"] == "pass":
+            return None
+        return (f"verification {s['verdict']}: {s['successes']}/{s['trials']} picks held "
+                f"({100 * s['success_rate']:.0f} % < {100 * s['min_success']:.0f} %)"
+                + (f", {s['inconclusive_reason']}" if s.get("inconclusive_reason") else ""))
+    return accept
 
 
 def _setup(opts: Options, arr: Arrangement) -> pose.Setup:
@@ -218,6 +271,14 @@ def check_options(opts: Options) -> None:
         value = getattr(opts, name)
         if value not in set(kind):
             raise UsageError(f"--{name} must be {', '.join(kind)}, got {value!r}")
+    if opts.trials < 0:
+        raise UsageError(f"--trials must be 0 or more, got {opts.trials}")
+    if not 0.0 <= opts.min_success <= 1.0:
+        raise UsageError(f"--min-success must lie in [0, 1], got {opts.min_success:g}")
+    if opts.pose_error is not None and (opts.pose_error[0] < 0 or opts.pose_error[1] < 0):
+        raise UsageError(f"--pose-error takes MM,DEG of 0 or more, got {opts.pose_error}")
+    if opts.grip_force_n is not None and opts.grip_force_n <= 0:
+        raise UsageError(f"--grip-force must be above 0 N, got {opts.grip_force_n:g}")
     if opts.top_k < 1:
         raise UsageError("--top must be at least 1")
     if opts.budget < 1:

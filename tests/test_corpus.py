@@ -23,7 +23,7 @@ def test_corpus_file_gives_fingers_or_one_line_of_reason(path, tmp_path):
     from gafd_cad.output.export import stl_is_watertight
 
     out = tmp_path / "out"
-    r = run_cli(path, "-o", out)
+    r = run_cli(path, "-o", out, "--no-verify")
     assert "Traceback" not in r.stderr
     assert r.returncode in DOCUMENTED, r.stderr
     if r.returncode != 0:

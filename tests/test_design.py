@@ -165,7 +165,7 @@ def test_deliberate_clash_is_detected_and_the_next_set_tried(tmp_path, ball_run)
     obstacle = tmp_path / "fixture.step"
     step.write_step([step.Component("fixture", fixture)], obstacle)
     o2 = tmp_path / "with_fixture"
-    r = run_cli(PARTS / "ping_pong_ball.step", "-o", o2, "--obstacle", obstacle)
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", o2, "--obstacle", obstacle, "--no-verify")
     assert r.returncode == 0, r.stderr
     clash = json.loads((o2 / "clash_report.json").read_text())
     first = clash["attempts"][0]
@@ -201,7 +201,7 @@ def test_clash_check_sees_interference_and_containment():
 
 
 def test_payload_failure_is_a_clear_error(tmp_path):
-    r = run_cli(PARTS / "cube_20.step", "-o", tmp_path / "o", "--part-material", "steel", "--finger-material",
+    r = run_cli(PARTS / "cube_20.step", "-o", tmp_path / "o", "--no-verify", "--part-material", "steel", "--finger-material",
                 "rubber", "--safety-factor", "2000")
     one_line_error(r, 8, "cannot hold the part", tmp_path / "o")
     assert not (tmp_path / "o").exists()

@@ -98,7 +98,7 @@ def test_an_obstacle_inside_the_gap_is_a_clash(tmp_path, ball_run):
     path = tmp_path / "fixture.step"
     step.write_step([step.Component("fixture", fixture)], path)
     o2 = tmp_path / "o"
-    r = run_cli(BALL, "-o", o2, "--obstacle", path, "--gap", "1", "--no-html")
+    r = run_cli(BALL, "-o", o2, "--obstacle", path, "--gap", "1", "--no-html", "--no-verify")
     assert r.returncode == 0, r.stderr
     clash = json.loads((o2 / "clash_report.json").read_text())
     a0 = clash["attempts"][0]

@@ -94,7 +94,7 @@ def ball_macro(tmp_path_factory):
         pytest.skip("needs freecadcmd and gafd-cad")
     tmp = tmp_path_factory.mktemp("macro_ball")
     out, save = tmp / "out", tmp / "saved" / "ball.FCStd"
-    r = freecadcmd(MACRO, macro_env(tmp, PART=BALL, OUT=out, SAVE=save), cwd=tmp)
+    r = freecadcmd(MACRO, macro_env(tmp, PART=BALL, OUT=out, SAVE=save, ARGS="--trials 4"), cwd=tmp)
     return tmp, out, save, r
 
 
@@ -113,6 +113,8 @@ def test_console_run_saves_the_fingers(ball_macro):
     assert f"grasp {d['grasp_id']} " in result[0]
     assert f"epsilon {d['epsilon']:.6g}," in result[0]
     assert f"attempts {d['attempts']}," in result[0]
+    v = report["verification"]
+    assert v["trials"] == 4 and f"verification {v['verdict']} ({v['successes']}/4 simulated picks held)" in result[0]
     assert f"clash verdict {report['clash']['verdict']}" in result[0]
     assert any(line.endswith(f"saved {save}") for line in lines), lines
 

@@ -100,7 +100,7 @@ def test_inch_file_is_converted_and_reported(tmp_path):
 def test_part_wider_than_the_stroke(tmp_path):
     path = _scaled_cube(tmp_path / "wide.step", 150.0)  # a 150 mm cube, 85 mm of opening
     out = tmp_path / "o"
-    one_line_error(run_cli(path, "-o", out, "--max-attempts", "5"), 7,
+    one_line_error(run_cli(path, "-o", out, "--max-attempts", "5", "--no-verify"), 7,
                    r"none of the 5 best grasp sets .*(stroke|long).*; try a gripper", out)
 
 
@@ -135,7 +135,7 @@ def test_timeout_stops_a_long_opencascade_call(tmp_path):
     keeps the GIL meanwhile, so only the supervising parent process can stop it on time."""
     out = tmp_path / "o"
     t0 = time.monotonic()
-    r = run_cli(CAMERA_MOUNT, "-o", out, "--method", "envelope", "--no-html", "--max-attempts", "8",
+    r = run_cli(CAMERA_MOUNT, "-o", out, "--method", "envelope", "--no-html", "--no-verify", "--max-attempts", "8",
                 "--timeout", "30", timeout=600)
     elapsed = time.monotonic() - t0
     one_line_error(r, 10, r"stopped after --timeout 30 s; nothing was written", out)
@@ -144,7 +144,7 @@ def test_timeout_stops_a_long_opencascade_call(tmp_path):
 
 
 def _start_and_wait_for_partial(tmp_path: Path, *args: str) -> subprocess.Popen:
-    proc = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "-o",
+    proc = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "--no-verify", "-o",
                              str(tmp_path / "o"), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for _ in range(600):
         if list(tmp_path.glob(".o.partial-*")):
@@ -193,7 +193,7 @@ def _comparable_json(path: Path) -> dict:
 def test_same_inputs_and_seed_give_identical_files(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for o in (a, b):
-        r = run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", o, "--seed", "7", "--no-html")
+        r = run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", o, "--seed", "7", "--no-html", "--no-verify")
         assert r.returncode == 0, r.stderr
     for name in ("samples.csv", "grasps.csv", "params.yaml", "finger_1.step", "finger_2.step", "assembly.step",
                  "finger_1.stl", "finger_2.stl", "clash_report.md"):

@@ -72,7 +72,7 @@ def test_progress_bars_on_a_terminal_only(tmp_path):
     assert code == 0
     assert "gafd-cad: grasp sets" in err and "gafd-cad: design attempts" in err
     # not a terminal (the pipe of run_cli): no bars
-    r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "p", "--no-html")
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "p", "--no-html", "--no-verify")
     assert r.returncode == 0 and "grasp sets" not in r.stderr
 
 

@@ -16,9 +16,9 @@ PKG = ROOT / "gafd_cad"
 #: the stages in the order the data flows; a stage may import the ones before it and the base
 STAGES = ["arrange", "grasp", "design", "verify", "output"]
 #: top-level modules every stage may use
-BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "__init__"}
+BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "png", "__init__"}
 #: the orchestration on top, which may import everything
-TOP = {"cli", "pipeline", "supervise", "__main__"}
+TOP = {"cli", "cliargs", "pipeline", "supervise", "__main__"}
 MAX_LINES = 400
 
 

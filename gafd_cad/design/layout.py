@@ -159,7 +159,8 @@ def _plan_jaw(k: int, sigma: float, pose: GraspPose, gripper: Gripper, mesh: Par
             break
     z_top = float(mesh.nodes[:, 2].min()) if opts.tip_to_part_top else None
     tips = tuple(TipParams(contact=C[i].tolist(), beta=beta, depth_in=d_k, back=backs[i], width=w_k, height=h_t,
-                           z_limit=table_limit, clearance=opts.clearance_mm, chamfer=opts.position_error_mm,
+                           z_limit=table_limit, clearance=opts.clearance_mm,
+                           chamfer=0.0 if opts.flat_tips else opts.position_error_mm,
                            z_top=z_top) for i in range(len(C)))
     bridges = ()
     if two:
@@ -174,7 +175,7 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
             names=("finger_1", "finger_2")) -> Layout:
     """Parameters of both fingers, the jaw positions and the standoff for one grasp pose."""
     w_t, h_t, d_in = default_tip(part_size)
-    tip = (opts.tip_width_mm or w_t, opts.tip_height_mm or h_t, opts.tip_depth_mm or d_in)
+    tip = (opts.tip_width_mm or w_t, opts.tip_height_mm or h_t, 0.0 if opts.flat_tips else (opts.tip_depth_mm or d_in))
     jaw = gripper.jaw
     t_p = gripper.plate_thickness_mm
     if opts.section_mm:

@@ -86,7 +86,8 @@ class LoopResult:
 _HINTS = (("stroke", "a gripper with a longer stroke"), ("long", "a gripper that allows longer fingers"),
           ("too narrow", "an external grasp (--grasp external) or a gripper with slimmer jaws"),
           ("closing axis", "another --approach"), ("table", "another --table-height or --approach"),
-          ("route", "another --approach or gripper"), ("vs", "another --approach, or move the obstacles"))
+          ("route", "another --approach or gripper"),
+          ("verification", "a larger --grip-force, a lower --min-success or a smaller --pose-error"), ("vs", "another --approach, or move the obstacles"))
 
 
 def no_design_message(attempts) -> str:
@@ -101,6 +102,14 @@ def no_design_message(attempts) -> str:
     hint = dict(_HINTS).get(word, "more --points or --max-attempts, another --approach or gripper")
     return (f"none of the {len(attempts)} best grasp sets gave clash-free fingers; {len(group)} of them because "
             f"{group[0].grasp_id}: {group[0].reason}; try {hint}")
+
+
+def verified_message(attempts) -> str:
+    """One line when every clash-free design failed its verification (--require-verified)."""
+    bad = [a for a in attempts if a.outcome == Outcome.UNVERIFIED]
+    return (f"none of the {len(attempts)} best grasp sets gave fingers that pass the verification; {len(bad)} were "
+            f"clash-free but failed it, e.g. {bad[0].grasp_id}: {bad[0].reason}; try a larger --grip-force, a lower "
+            f"--min-success or a smaller --pose-error, or drop --require-verified")
 
 
 def part_in_C(part_solid, pose: GraspPose):
@@ -156,9 +165,11 @@ def try_grasp(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: Desig
 
 
 def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempts: int = 20, tol: Tolerances = TOL,
-        progress=None, opts_for: Callable | None = None, payloads: dict | None = None) -> LoopResult:
+        progress=None, opts_for: Callable | None = None, payloads: dict | None = None,
+        accept: Callable | None = None) -> LoopResult:
     """Fig. 2's loop: the best set first; on an infeasible set, a failed OpenCascade operation or a
-    clash, the next one.  ``payloads``: the payload check by (grasp type, contact count)."""
+    clash, the next one.  ``payloads``: the payload check by (grasp type, contact count);
+    ``accept(design)``: None, or why a clash-free design does not do (the verification)."""
     from ..occ import OCC_ERRORS
 
     attempts: list[Attempt] = []
@@ -176,6 +187,9 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
                 reason = "; ".join(clash.clash_reason(p) for p in bad)
             else:
                 outcome, reason = Outcome.DESIGNED, "clear"
+                why = accept(d) if accept else None
+                if why:
+                    outcome, reason = Outcome.UNVERIFIED, why
         except Infeasible as e:
             outcome, reason = Outcome.INFEASIBLE, str(e)
         except OCC_ERRORS as e:  # an offset, a mesh, a boolean of the clash check OpenCascade could not do

@@ -10,10 +10,10 @@ import numpy as np
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import (
     BRepBuilderAPI_MakeEdge,
+    BRepBuilderAPI_MakeFace,
     BRepBuilderAPI_MakePolygon,
     BRepBuilderAPI_MakeWire,
 )
-from OCP.BRepClass3d import BRepClass3d
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
 from OCP.BRepOffset import BRepOffset_Skin
 from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape, BRepOffsetAPI_MakePipeShell
@@ -87,6 +87,31 @@ def common_volume(a, b) -> float:
     return max(0.0, topo.volume_props(shape)[0])
 
 
+def split_by_planes(shape, planes) -> list:
+    """The solids of ``shape`` cut by infinite planes ``(point, normal)`` (BOPAlgo splitter)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
+    from OCP.gp import gp_Pln
+
+    if not planes:
+        return topo.subshapes(shape, "solid")
+    lo, hi = topo.bbox(shape)
+    size = 10.0 * float(np.linalg.norm(hi - lo)) + 1.0
+    args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(shape)
+    for p, n in planes:
+        tools.Append(BRepBuilderAPI_MakeFace(gp_Pln(gp_Pnt(*map(float, p)), gp_Dir(*map(float, n))),
+                                             -size, size, -size, size).Face())
+    sp = BRepAlgoAPI_Splitter()
+    sp.SetArguments(args)
+    sp.SetTools(tools)
+    sp.SetFuzzyValue(TOL.boolean_fuzzy_mm)
+    sp.SetRunParallel(False)
+    sp.Build()
+    if not sp.IsDone() or sp.Shape().IsNull():
+        raise OccError("splitting the part by planes failed")
+    return topo.subshapes(sp.Shape(), "solid")
+
+
 def single_solid(shape, what: str) -> TopoDS_Shape:
     """The one solid of a boolean result, same-domain faces merged; raise otherwise."""
     solids = topo.subshapes(shape, "solid")
@@ -150,13 +175,10 @@ def offset_solid(solid, distance: float) -> TopoDS_Shape:
     try:
         return _offset(solid, distance)
     except OccError:
-        solids = topo.subshapes(solid, "solid")
-        if len(solids) != 1 or topo.count(solid, "shell") < 2:
+        outer = heal.outer_solid(solid)
+        if outer is solid:
             raise
-        shell = BRepClass3d.OuterShell_s(solids[0])
-        if shell.IsNull():
-            raise
-        return _offset(heal.solid_from_shell(shell), distance)
+        return _offset(outer, distance)
 
 
 def offset_near(solid, lo, hi, distance: float) -> TopoDS_Shape:

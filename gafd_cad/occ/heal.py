@@ -47,6 +47,18 @@ def solid_from_shell(shell: TopoDS_Shape) -> TopoDS_Shape:
     return orient(solid)
 
 
+def outer_solid(solid: TopoDS_Shape) -> TopoDS_Shape:
+    """The solid bounded by the outer shell of ``solid``: its internal voids filled (a finger
+    never enters a void, and OpenCascade offsets the outer shell where the hollow solid fails)."""
+    from OCP.BRepClass3d import BRepClass3d
+
+    solids = topo.subshapes(solid, "solid")
+    if len(solids) != 1 or topo.count(solid, "shell") < 2:
+        return solid
+    shell = BRepClass3d.OuterShell_s(solids[0])
+    return solid if shell.IsNull() else solid_from_shell(shell)
+
+
 def orient(solid: TopoDS_Shape) -> TopoDS_Shape:
     s = TopoDS.Solid_s(solid)
     BRepLib.OrientClosedSolid_s(s)

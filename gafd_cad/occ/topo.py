@@ -63,6 +63,31 @@ def volume_props(shape: TopoDS_Shape) -> tuple[float, np.ndarray]:
     return float(g.Mass()), np.array([c.X(), c.Y(), c.Z()])
 
 
+def inertia(shape: TopoDS_Shape) -> np.ndarray:
+    """Inertia tensor (3, 3) about the centre of mass of a solid of unit density (mm^5)."""
+    g = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, g)
+    m = g.MatrixOfInertia()
+    return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
+
+
+def ray_hits(shape: TopoDS_Shape, origins: np.ndarray, direction: np.ndarray, reach: float) -> np.ndarray:
+    """For each ray from ``origins`` (r, 3) along ``direction``, the distance (mm) to its first
+    crossing of the shape's faces within ``reach``; nan where it meets none."""
+    from OCP.gp import gp_Dir, gp_Lin
+    from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+
+    hit = IntCurvesFace_ShapeIntersector()
+    hit.Load(shape, 1e-7)
+    d = gp_Dir(*map(float, direction))
+    out = np.full(len(origins), np.nan)
+    for i, o in enumerate(np.asarray(origins, dtype=float)):
+        hit.PerformNearest(gp_Lin(gp_Pnt(*o), d), 0.0, float(reach))
+        if hit.IsDone() and hit.NbPnt() > 0:
+            out[i] = hit.WParameter(1)
+    return out
+
+
 def area(shape: TopoDS_Shape) -> float:
     g = GProp_GProps()
     BRepGProp.SurfaceProperties_s(shape, g)
@@ -125,9 +150,11 @@ __all__ = [
     "count",
     "distance",
     "face_index_map",
+    "inertia",
     "is_valid",
     "kind",
     "outer_shell_faces",
+    "ray_hits",
     "subshapes",
     "volume_props",
 ]

@@ -175,6 +175,10 @@ def summary(report: dict) -> str:
         pl = report["payload"]
         lines.append(f"payload   needs {pl['required_force_n']:.3g} N of {pl['gripper_force_n']:.0f} N "
                      f"({'ok' if pl['ok'] else 'NOT ENOUGH'})")
+    if report.get("verification"):
+        from ..verify.outputs import lines as verify_lines
+
+        lines += verify_lines(report["verification"])
     for w in report.get("warnings", []):
         lines.append(f"warning   {w}")
     lines.append(f"output    {report['output']}")

@@ -1,0 +1,106 @@
+"""``gafd-cad verify OUT``: the verification stage on a finished output folder.
+
+The design is read back from the folder (params.yaml, the finger STEP files, the part file it
+names); with ``use_scene`` the folder's own ``sim/scene.xml`` is run as it is (a model a user
+edited).  The results are written next to the design all or nothing: verification.json, sim/,
+the verification section of report.json and of report.html.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+from ..errors import ConfigError, InputError, OutputError, PayloadError
+from . import outputs
+from .inputs import SimInputs, from_folder
+from .scene import Scene, SimSettings
+from .stage import Verification, VerifyOptions, verify
+from .trial import PickSpec
+
+
+def check_payload(inp: SimInputs, gripper_name: str, payload_kg: float) -> None:
+    if inp.mass_kg > payload_kg:
+        raise PayloadError(f"the part weighs {inp.mass_kg:.3g} kg, more than the {payload_kg:g} kg payload of the "
+                           f"{gripper_name}; choose a larger gripper and design again")
+
+
+def load_scene(out: Path) -> tuple[Scene, PickSpec, float, SimSettings]:
+    """The folder's sim/scene.xml with its meshes and pick.json, checked by MuJoCo."""
+    import mujoco
+
+    sim = Path(out) / "sim"
+    if not (sim / "scene.xml").is_file() or not (sim / "pick.json").is_file():
+        raise InputError(f"{sim} holds no scene.xml and pick.json; run gafd-cad verify {out} without --use-scene first")
+    try:
+        xml = (sim / "scene.xml").read_text()
+        doc = json.loads((sim / "pick.json").read_text())
+        spec = PickSpec(**{**doc["spec"], "jaw_range_mm": tuple(doc["spec"]["jaw_range_mm"]),
+                           "com_C": tuple(doc["spec"]["com_C"])})
+        settings = SimSettings(**{k: tuple(v) if isinstance(v, list) else v for k, v in doc["settings"].items()})
+        force = float(doc["grip_force_n"])
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"{sim / 'pick.json'} is damaged ({e.__class__.__name__}); run gafd-cad verify {out} "
+                          f"without --use-scene to write it again") from None
+    assets = {f"meshes/{p.name}": p.read_bytes() for p in sorted((sim / "meshes").glob("*"))} if (sim / "meshes").is_dir() else {}
+    sc = Scene(xml, assets, {})
+    try:
+        sc.model()
+    except (ValueError, mujoco.FatalError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else e.__class__.__name__
+        raise ConfigError(f"{sim / 'scene.xml'} is not a MuJoCo model MuJoCo can load ({first}); run gafd-cad verify "
+                          f"{out} without --use-scene to write it again") from None
+    return sc, spec, force, settings
+
+
+def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progress=None) -> Verification:
+    out = Path(out)
+    inp = from_folder(out)
+    doc = _read(out / "report.json")
+    g = doc.get("gripper", {})
+    from ..arrange.gripper import load_gripper
+    from ..arrange.yamlio import read_yaml
+
+    params = read_yaml(out / "params.yaml", "finger parameters")
+    gripper = load_gripper(params["gripper"]["file"])
+    check_payload(inp, g.get("name", gripper.name), gripper.max_payload_kg)
+    scene = load_scene(out) if use_scene else None
+    if scene is not None:
+        opts = replace(opts, settings=scene[3], grip_force_n=scene[2])
+    v = verify(inp, opts, progress, scene=scene[0] if scene else None)
+    write_into(out, v, v.spec, v.summary["grip_force_n"])
+    return v
+
+
+def write_into(out: Path, v: Verification, spec: PickSpec, force: float) -> None:
+    """verification.json, sim/, report.json's section and report.html's, all or nothing."""
+    out = Path(out)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".verify-", dir=out))
+    except OSError as e:
+        raise OutputError(f"cannot write into {out} ({e.strerror}); check its permissions") from None
+    try:
+        outputs.write(tmp, v, spec, force)
+        rep = _read(out / "report.json")
+        rep["verification"] = v.summary
+        (tmp / "report.json").write_text(json.dumps(rep, indent=2, default=outputs._json) + "\n")
+        if (out / "report.html").is_file():
+            page = (out / "report.html").read_text()
+            (tmp / "report.html").write_text(outputs.put_section(page, outputs.section(v)))
+        old_sim = out / "sim"
+        if old_sim.exists():
+            shutil.rmtree(old_sim)
+        for p in tmp.iterdir():
+            p.replace(out / p.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _read(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path} cannot be read ({e.__class__.__name__}); design the part again") from None

@@ -1,0 +1,162 @@
+"""What the verification stage needs of a design, in one record: the part's solid and its mass
+properties (OpenCascade's, not the mesh's), the fingers' solids and tips, the gripper's boxes,
+jaw positions and standoff, the table, the contact model and the grip forces; all in the grasp
+frame C at the grasp pose, mm.  Built from a design in the run, or from a finished output
+folder (``gafd-cad verify OUT``)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..design.finger import FingerParams, TipParams
+from ..design.jaws import Box, gripper_boxes
+from ..errors import ConfigError, InputError
+from ..kinds import GraspType
+
+
+@dataclass(frozen=True, eq=False)
+class SimFinger:
+    name: str
+    jaw: int  # 1 at -x, 2 at +x
+    solid: object = field(repr=False)  # TopoDS_Solid in C
+    tips: tuple[TipParams, ...] = ()
+    mass_kg: float = 0.0
+    plate: tuple = ()  # (lo, hi) of its mounting plate, C
+
+
+@dataclass(frozen=True, eq=False)
+class SimInputs:
+    part_solid: object = field(repr=False)  # TopoDS_Solid in C (the outer shell: voids are never touched)
+    mass_kg: float = 0.0
+    com_C: np.ndarray = None
+    inertia_C_kg_m2: np.ndarray = None  # (3, 3) about the centre of mass, C axes
+    fingers: tuple[SimFinger, ...] = ()
+    boxes: tuple[Box, ...] = ()  # housing, jaw_1, jaw_2 at the grasp pose
+    grasp_type: GraspType = GraspType.EXTERNAL
+    jaw_grasp_mm: float = 0.0
+    jaw_approach_mm: float = 0.0
+    jaw_closed_mm: float = 0.0
+    jaw_open_mm: float = 0.0
+    standoff_mm: float = 0.0  # the flange's height above C's origin
+    table_z_C: float = 0.0
+    approach_lift_mm: float = 0.0  # where the clash check's approach starts
+    contacts_C: np.ndarray = None  # (k, 3) the designed contacts
+    mu: float = 0.5
+    torsion_lever_mm: float = 0.0
+    grip_force_min_n: float = 0.0  # the template's smallest setting
+    grip_force_max_n: float = 0.0
+    payload_force_n: float = 0.0  # what the payload check asks for
+    position_error_mm: float = 1.0  # --position-error of the design (the lead-in chamfers)
+    torque_length_mm: float = 1.0  # L of the grasp model: torques as multiples use it
+
+    def jaw_range(self, jaw: int) -> tuple[float, float]:
+        """The slide joint's range (mm): 0 at the grasp pose, positive towards the open end."""
+        return self.jaw_closed_mm - self.jaw_grasp_mm, self.jaw_open_mm - self.jaw_grasp_mm
+
+    @property
+    def weight_n(self) -> float:
+        return self.mass_kg * 9.81
+
+
+def mass_properties(solid, density_g_cm3: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass (kg), centre of mass (mm) and inertia about it (kg m^2) of a solid, by OpenCascade."""
+    from ..occ import topo
+
+    vol, com = topo.volume_props(solid)
+    rho = density_g_cm3 * 1e-6  # kg / mm^3
+    return vol * rho, com, topo.inertia(solid) * rho * 1e-6
+
+
+def _outer(solid):
+    """The solid bounded by its outer shell (internal voids filled: nothing touches them)."""
+    from ..occ import heal
+
+    return heal.outer_solid(solid)
+
+
+def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
+    """The record of a design made in this run."""
+    m, com, inertia = mass_properties(design.part_C, arr.part_material.density_g_cm3)
+    fingers = []
+    for b in design.fingers:
+        fm, _, _ = mass_properties(b.solid, finger_density_g_cm3)
+        fingers.append(SimFinger(b.params.name, b.params.jaw, b.solid, tuple(b.params.tips), fm,
+                                 (np.asarray(b.params.plate.lo), np.asarray(b.params.plate.hi))))
+    lay, g = design.layout, arr.gripper
+    pl = design.payload
+    return SimInputs(
+        part_solid=_outer(design.part_C), mass_kg=m, com_C=com, inertia_C_kg_m2=inertia, fingers=tuple(fingers),
+        boxes=tuple(lay.boxes(g)), grasp_type=design.grasp.type, jaw_grasp_mm=lay.jaw_grasp_mm,
+        jaw_approach_mm=lay.jaw_approach_mm, jaw_closed_mm=g.jaw.position_closed_mm,
+        jaw_open_mm=g.jaw.position_open_mm, standoff_mm=lay.standoff_mm, table_z_C=design.pose.table_z_C,
+        approach_lift_mm=design.lift_mm, contacts_C=design.pose.contacts_C, mu=arr.contact.mu,
+        torsion_lever_mm=arr.contact.torsion_lever_mm, grip_force_min_n=g.grip_force_min_n,
+        grip_force_max_n=g.grip_force_opening_max_n if design.grasp.type == GraspType.INTERNAL else g.grip_force_max_n,
+        payload_force_n=pl.required_force_n if pl else 0.0, position_error_mm=design.options.position_error_mm,
+        torque_length_mm=arr.contact.torque_length_mm)
+
+
+def from_folder(out: Path) -> SimInputs:
+    """The record of a finished output folder: its params.yaml, report.json, finger STEP files
+    and the part file params.yaml names.  Raises InputError/ConfigError naming what is missing."""
+    from ..arrange.gripper import load_gripper
+    from ..arrange.load import load_part
+    from ..arrange.materials import load_materials
+    from ..arrange.yamlio import read_yaml
+    from ..occ import step, topo, transform
+
+    out = Path(out)
+    if not out.is_dir():
+        raise InputError(f"{out} is not a folder; give the output folder of a gafd-cad design run")
+    need = ["params.yaml", "report.json", "finger_1.step", "finger_2.step", "clash_report.json"]
+    missing = [n for n in need if not (out / n).is_file()]
+    if missing:
+        raise InputError(f"{out} holds no finished design ({', '.join(missing)} missing); run gafd-cad on the part "
+                         f"first, or give the folder it wrote")
+    doc = read_yaml(out / "params.yaml", "finger parameters")
+    try:
+        rep = json.loads((out / "report.json").read_text())
+        clash = json.loads((out / "clash_report.json").read_text())
+        fingers_p = [FingerParams.from_dict(f) for f in doc["fingers"]]
+        R, origin = np.array(doc["pose"]["rotation_C_to_W"], float), np.array(doc["pose"]["origin_W_mm"], float)
+        lay = doc["layout"]
+        part_file, solid_index = Path(doc["part"]["file"]), int(doc["part"].get("solid", 1))
+        finger_material = str(doc["finger_material"])
+        c, pl = rep["contact"], rep.get("payload") or {}
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"{out}: the design's files do not fit together ({e.__class__.__name__}: {e}); "
+                          f"design the part again") from None
+    g = load_gripper(doc["gripper"]["file"])
+    mats = load_materials()
+    part = load_part(part_file, solid=solid_index)
+    M = np.eye(4)
+    M[:3, :3], M[:3, 3] = R, origin
+    part_C = transform.transformed(part.solid, np.linalg.inv(M))
+    pm, com, inertia = mass_properties(part_C, mats.get(rep["part"]["material"], "part").density_g_cm3)
+    density = mats.get(finger_material, "finger").density_g_cm3
+    fingers = []
+    for f in fingers_p:
+        solids = topo.subshapes(step.read_step(out / f"{f.name}.step").shape, "solid")
+        if len(solids) != 1:
+            raise InputError(f"{out / f.name}.step holds {len(solids)} solids, not one finger; rebuild it "
+                             f"with gafd-cad rebuild params.yaml")
+        solid = transform.transformed(solids[0], np.asarray(f.mount_frame_C, float))
+        fingers.append(SimFinger(f.name, f.jaw, solid, tuple(f.tips), mass_properties(solid, density)[0],
+                                 (np.asarray(f.plate.lo, float), np.asarray(f.plate.hi, float))))
+    gtype = GraspType(doc["grasp"]["type"])
+    pose_C = np.array([t.contact for f in fingers_p for t in f.tips], float)
+    table_z = float(origin @ np.array(doc["pose"]["approach_from"], float) - doc["pose"]["table_height_mm"])
+    return SimInputs(
+        part_solid=_outer(part_C), mass_kg=pm, com_C=com, inertia_C_kg_m2=inertia, fingers=tuple(fingers),
+        boxes=tuple(gripper_boxes(g, lay["jaw_grasp_mm"], lay["standoff_mm"])), grasp_type=gtype,
+        jaw_grasp_mm=lay["jaw_grasp_mm"], jaw_approach_mm=lay["jaw_approach_mm"],
+        jaw_closed_mm=g.jaw.position_closed_mm, jaw_open_mm=g.jaw.position_open_mm, standoff_mm=lay["standoff_mm"],
+        table_z_C=table_z, approach_lift_mm=float(clash["motion"]["approach_lift_mm"]), contacts_C=pose_C,
+        mu=float(c["mu"]), torsion_lever_mm=float(c["torsion_lever_mm"]), grip_force_min_n=g.grip_force_min_n,
+        grip_force_max_n=g.grip_force_opening_max_n if gtype == GraspType.INTERNAL else g.grip_force_max_n,
+        payload_force_n=float(pl.get("required_force_n", 0.0)),
+        position_error_mm=float(doc["options"]["position_error_mm"]), torque_length_mm=float(c["torque_length_mm"]))

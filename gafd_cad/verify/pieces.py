@@ -1,0 +1,384 @@
+"""Collision geometry for the physics engine, with its error measured in mm.
+
+MuJoCo collides every mesh geom as its convex hull: a fingertip that is "block minus
+workpiece" is a cavity, and so is a hollow part, and their hulls would fill it.  So:
+
+- a fingertip becomes a height field (MuJoCo ``hfield``) over its face, the heights cast by
+  rays along the closing axis onto the exact B-rep finger: the imprint as it is, to the grid's
+  resolution (the opening stroke's shadow cut leaves no undercut along that axis);
+- the rest of a finger (plate, body, bridges: boxes and swept boxes) becomes exact convex
+  cells: an octree of boxes intersected with the solid by OpenCascade, a piece kept whole
+  where its hull stays within the error of it, split otherwise;
+- the part becomes CoACD's convex pieces (its threshold set from a length in mm: CoACD's is a
+  fraction of the bounding-box diagonal), with exact cells in the contact regions.
+
+Every error is measured, not assumed.  Results are cached by content hash (XDG cache folder).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import pickle
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .. import __version__
+from ..meshquery import MeshQuery
+
+log = logging.getLogger(__name__)
+
+FORMAT = 1  # bump when the pieces for the same inputs change
+
+
+@dataclass(frozen=True, eq=False)
+class HField:
+    """A height field in C: heights (nrow, ncol) mm above the base plane through ``origin``,
+    along ``axes[:, 2]`` (towards the part); rows run along ``axes[:, 1]``, columns along
+    ``axes[:, 0]``, over [-half[0], half[0]] x [-half[1], half[1]]; solid ``base`` mm below."""
+
+    origin: np.ndarray
+    axes: np.ndarray
+    half: tuple[float, float]
+    heights: np.ndarray
+    base: float
+    spacing_mm: float
+    error_mm: float  # the largest gap between the grid's triangles and the exact surface, where it is smooth
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """One body's collision geometry: convex pieces (each (n, 3) hull vertices, mm) and height fields."""
+
+    name: str
+    pieces: tuple[np.ndarray, ...]
+    hfields: tuple[HField, ...] = ()
+    error_mm: float = 0.0  # the largest measured error of its geometry where it meets other bodies
+    seconds: float = 0.0
+    cached: bool = False
+    stats: dict = field(default_factory=dict)
+    support: np.ndarray | None = None  # (n, 3) hull vertices colliding with the table only
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "pieces": len(self.pieces), "hfields": len(self.hfields),
+                "error_mm": self.error_mm, "seconds": round(self.seconds, 3), "cached": self.cached, **self.stats}
+
+
+# --------------------------------------------------------------------------- fingers
+def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm: float) -> Body:
+    """A finger: a height field per fingertip (``tips``: TipParams), cells for the rest, its
+    plate (``plate``: lo, hi) filled: nothing enters the screw holes, and they would cost cells."""
+    from ..occ import build
+
+    key = _key("finger", solid, [(t.box(), t.beta) for t in tips] + [(plate, 0)], error_mm, coarse_error_mm,
+               STEP_MM, STEP_RAMP_MM)
+    hit = _load(key)
+    if hit is not None:
+        return hit
+    t0 = time.perf_counter()
+    hfields = tuple(tip_hfield(solid, t, error_mm) for t in tips)
+    rest = build.fuse(solid, build.box(*plate))
+    for t in tips:
+        lo, hi = t.box()
+        rest = build.cut(rest, build.box(lo - np.array([0, 1e-3, 1e-3]), hi + np.array([0, 1e-3, 1e-3])))
+    pieces, rest_err = octree_pieces(rest, [], error_mm, coarse_error_mm)
+    err = max([h.error_mm for h in hfields] + [0.0])
+    body = Body(name, tuple(pieces), hfields, err, time.perf_counter() - t0,
+                stats={"cells": len(pieces), "cells_error_mm": rest_err,
+                       "hfield_spacing_mm": hfields[0].spacing_mm if hfields else None})
+    _save(key, body)
+    return body
+
+
+def tip_hfield(solid, tip, error_mm: float) -> HField:
+    """The fingertip's face as a height field: rays from the part's side along the closing axis
+    onto the finger, on a grid fine enough that the surface between the grid's triangles stays
+    within ``error_mm`` of them where it is smooth (the grid halves until it does)."""
+    from ..occ import topo
+
+    lo, hi = tip.box()
+    ez = np.array([-tip.beta, 0.0, 0.0])  # towards the part
+    ex, ey = np.array([0.0, 1.0, 0.0]), np.cross(ez, [0.0, 1.0, 0.0])
+    half = ((hi[1] - lo[1]) / 2, (hi[2] - lo[2]) / 2)
+    centre = (lo + hi) / 2
+    x_part = max(lo[0], hi[0]) if tip.beta < 0 else min(lo[0], hi[0])  # the block's side facing the part
+    x_back = min(lo[0], hi[0]) if tip.beta < 0 else max(lo[0], hi[0])
+    start = np.array([x_part, 0, 0]) + ez * 1.0  # rays start 1 mm on the part's side of the block
+    reach = abs(hi[0] - lo[0]) + 2.0
+    spacing = min(half) / 2
+
+    def heights(n_y, n_z):
+        ys = np.linspace(-half[0], half[0], n_y)
+        zs = np.linspace(-half[1], half[1], n_z)
+        Y, Z = np.meshgrid(ys, zs)  # rows along z (ey), columns along y (ex)
+        origins = np.column_stack([np.full(Y.size, start[0]), centre[1] + Y.ravel(), centre[2] + ey[2] * Z.ravel()])
+        d = topo.ray_hits(solid, origins, -ez, reach)
+        # the surface along ez from the back plane; a ray that meets nothing leaves the base bare
+        h = np.where(np.isnan(d), 0.0, abs(start[0] - x_back) - np.nan_to_num(d))
+        return np.clip(h, 0.0, None).reshape(Z.shape)
+
+    for k in range(5):
+        n_y = int(np.ceil(2 * half[0] / spacing)) + 1
+        n_z = int(np.ceil(2 * half[1] / spacing)) + 1
+        H = heights(n_y, n_z)
+        fine = heights(2 * n_y - 1, 2 * n_z - 1)
+        step = min(2 * half[0] / (n_y - 1), 2 * half[1] / (n_z - 1))
+        err = _grid_error(H, fine, step)
+        # a step (the block's uncut part past the part's rim) is resolved to STEP_RAMP_MM at most
+        steps = _has_steps(H, step)
+        if (err <= error_mm and (not steps or step <= STEP_RAMP_MM)) or k == 4:
+            break
+        spacing /= 2
+    origin = np.array([x_back, centre[1], centre[2]])
+    step = min(2 * half[0] / (H.shape[1] - 1), 2 * half[1] / (H.shape[0] - 1))
+    return HField(origin, np.column_stack([ex, ey, ez]), half, _erode_steps(H, step), 0.0, float(step), float(err))
+
+
+#: a jump in heights larger than this between neighbouring nodes is a step, not a slope (mm)
+STEP_MM = 0.5
+#: fields with steps are fine enough that the ramp MuJoCo makes of a step is this wide at most
+STEP_RAMP_MM = 1.0
+
+
+def _has_steps(H: np.ndarray, spacing: float) -> bool:
+    return bool(max(np.abs(np.diff(H, axis=0)).max(initial=0), np.abs(np.diff(H, axis=1)).max(initial=0))
+                > max(STEP_MM, spacing))
+
+
+def _erode_steps(H: np.ndarray, spacing: float) -> np.ndarray:
+    """A step in the heights (an edge of the block, a ledge past the part's rim) would become a
+    ramp one grid cell wide in the field, reaching where the finger has no material: the nodes
+    next to a step take the lowest height around them, so the ramp lies on the high side."""
+    P = np.pad(H, 1, mode="edge")
+    n_z, n_y = H.shape
+    around = np.stack([P[1 + di:1 + di + n_z, 1 + dj:1 + dj + n_y] for di in (-1, 0, 1) for dj in (-1, 0, 1)])
+    low = around.min(axis=0)
+    return np.where(H - low > max(STEP_MM, spacing), low, H)
+
+
+def _grid_error(H: np.ndarray, fine: np.ndarray, spacing: float) -> float:
+    """How far the twice-finer heights stray from the coarse grid's interpolation, at each cell's
+    centre and edge midpoints, over the cells where the surface is smooth (their corners within
+    one spacing of each other: steeper is an edge of the block, not a matter of resolution)."""
+    c00, c01, c10, c11 = H[:-1, :-1], H[:-1, 1:], H[1:, :-1], H[1:, 1:]
+    corners = np.stack([c00, c01, c10, c11])
+    smooth = corners.max(axis=0) - corners.min(axis=0) <= spacing
+    errs = np.stack([np.abs(fine[1::2, 1::2] - (c00 + c11) / 2),  # the centre, on the split's diagonal
+                     np.abs(fine[0:-1:2, 1::2] - (c00 + c01) / 2),  # the midpoint of the edge along y
+                     np.abs(fine[1::2, 0:-1:2] - (c00 + c10) / 2)])  # and along z
+    return float(errs[:, smooth].max()) if smooth.any() else 0.0
+
+
+# --------------------------------------------------------------------------- the part
+def part_body(name: str, solid, regions, error_mm: float, coacd_threshold: float | None = None) -> Body:
+    """The part, for the hand: exact cells within ``error_mm`` inside the ``regions`` (lo-hi
+    boxes the hand sweeps, the part cut along their planes), nothing elsewhere (no hand comes
+    there; the part's mass and inertia are given apart); for the table: its convex hull, exact
+    where a rigid part rests on a plane (``support``).  With ``coacd_threshold``, CoACD's pieces
+    of the rest of the part too (clipped out of the regions), for comparison."""
+    from ..occ import build, mesh, topo
+
+    key = _key("part", solid, [(r, 0) for r in regions], error_mm, coacd_threshold)
+    hit = _load(key)
+    if hit is not None:
+        return hit
+    t0 = time.perf_counter()
+    # cut along the regions' planes (not out of the part: a box's pocket has concave edges that
+    # would cost cells all along them): every piece lies inside a region or outside all
+    planes = [(c, n) for lo, hi in regions for a in range(3) for c, n in ((lo, np.eye(3)[a]), (hi, np.eye(3)[a]))]
+    inner, err = [], 0.0
+    for piece in build.split_by_planes(solid, planes):
+        c = topo.volume_props(piece)[1]
+        if any(np.all(c >= lo) and np.all(c <= hi) for lo, hi in regions):
+            cells, e = octree_pieces(piece, regions, error_mm, error_mm)
+            inner += cells
+            err = max(err, e)
+    stats = {"cells": len(inner)}
+    rest = []
+    if coacd_threshold is not None:
+        Vc, Fc = mesh.shape_mesh(solid, 0.05)
+        rest = [q for p in _coacd(Vc, Fc, coacd_threshold) for q in _clip_outside(p, regions)]
+        stats.update(coacd_pieces=len(rest), coacd_threshold=coacd_threshold,
+                     coacd_error_mm=bulge_mm(rest, MeshQuery(Vc, Fc)))
+    Vh, _ = mesh.shape_mesh(solid, max(0.01, error_mm / 2))
+    support = _hull(Vh)
+    out = Body(name, tuple(p for p in inner + rest if len(p) >= 4), (), err, time.perf_counter() - t0,
+               stats=stats, support=support)
+    _save(key, out)
+    return out
+
+
+def _clip_outside(P: np.ndarray, regions) -> list[np.ndarray]:
+    """The convex hull of ``P`` less the region boxes, as convex pieces: for each box, the hull's
+    parts beyond each of the box's six planes (overlapping, which collision does not mind)."""
+    pieces = [P]
+    for lo, hi in regions:
+        nxt = []
+        for Q in pieces:
+            qlo, qhi = Q.min(axis=0), Q.max(axis=0)
+            if np.any(qhi <= lo) or np.any(qlo >= hi):
+                nxt.append(Q)  # misses the box
+                continue
+            for axis in range(3):
+                for side, level in ((-1.0, lo[axis]), (1.0, hi[axis])):
+                    R = _halfspace(Q, axis, side, level)
+                    if R is not None:
+                        nxt.append(R)
+        pieces = nxt
+    return pieces
+
+
+def _halfspace(P: np.ndarray, axis: int, side: float, level: float) -> np.ndarray | None:
+    """The hull of P cut to side * (x[axis] - level) >= 0: its vertices there and its edges' crossings."""
+    s = side * (P[:, axis] - level)
+    if np.all(s <= 1e-9):
+        return None
+    if np.all(s >= -1e-9):
+        return P
+    try:
+        h = ConvexHull(P)
+    except (QhullError, ValueError):
+        return None
+    edges = {tuple(sorted((a, b))) for t in h.simplices for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    out = [P[s > 0]]
+    for a, b in edges:
+        if s[a] * s[b] < 0:
+            w = s[a] / (s[a] - s[b])
+            out.append((P[a] + w * (P[b] - P[a]))[None])
+    Q = _hull(np.vstack(out))
+    return Q if len(Q) >= 4 else None
+
+
+def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
+    import coacd
+
+    coacd.set_log_level("error")
+    parts = coacd.run_coacd(coacd.Mesh(np.asarray(V, float), np.asarray(F, np.int64)), threshold=threshold,
+                            seed=0, mcts_iterations=100, max_ch_vertex=128)
+    return [_hull(pv) for pv, _ in parts]
+
+
+# --------------------------------------------------------------------------- exact cells
+def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
+                  min_cell_mm: float = 0.5) -> tuple[list, float]:
+    """Hull vertices of the solid's pieces in an octree of boxes: a full box is kept as it is, a
+    piece whose hull stays within the error of it (``error_mm`` where its box meets a region,
+    ``coarse_error_mm`` elsewhere) is kept as its hull, others are split, down to ``min_cell_mm``.
+    Returns the pieces and the largest bulge of a kept hull over its piece (mm)."""
+    from ..occ import build, mesh, topo
+
+    out, worst = [], 0.0
+    solids = topo.subshapes(solid, "solid")
+    if not solids:
+        return out, worst
+    lo0, hi0 = topo.bbox(solid)
+    stack = [(solid, lo0 - 1e-3, hi0 + 1e-3)]
+    while stack:
+        parent, lo, hi = stack.pop()
+        size = hi - lo
+        piece = build.common(parent, build.box(lo, hi))
+        if topo.count(piece, "solid") == 0:
+            continue
+        vol = topo.volume_props(piece)[0]
+        if vol <= 1e-9 * float(np.prod(size)):
+            continue
+        if vol >= float(np.prod(size)) * (1 - 1e-7):  # a full box: its corners
+            out.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]))
+            continue
+        near = any(np.all(lo <= rhi) and np.all(hi >= rlo) for rlo, rhi in regions)
+        err = error_mm if near else coarse_error_mm
+        # the hull of a tessellation half the error fine: it lies at most that much inside the surface
+        V, F = mesh.shape_mesh(piece, max(1e-3, err / 2))
+        hull = _hull(V)
+        split = size > 2 * min_cell_mm
+        bulge = bulge_mm([hull], MeshQuery(V, F))
+        if not split.any() or bulge <= err:
+            out.append(hull)
+            worst = max(worst, bulge)
+            continue
+        # halve the longest side (and any side within a factor 1.5 of it)
+        split &= size >= size.max() / 1.5
+        cuts = [np.array([lo[a], (lo[a] + hi[a]) / 2, hi[a]]) if split[a] else np.array([lo[a], hi[a]]) for a in range(3)]
+        for i in range(len(cuts[0]) - 1):
+            for j in range(len(cuts[1]) - 1):
+                for k in range(len(cuts[2]) - 1):
+                    clo = np.array([cuts[0][i], cuts[1][j], cuts[2][k]])
+                    chi = np.array([cuts[0][i + 1], cuts[1][j + 1], cuts[2][k + 1]])
+                    stack.append((piece, clo, chi))
+    return out, worst
+
+
+def _hull(V: np.ndarray) -> np.ndarray:
+    V = np.unique(np.round(np.asarray(V, float), 9), axis=0)
+    try:
+        return V[ConvexHull(V).vertices]
+    except (QhullError, ValueError):
+        return V  # flat or tiny: MuJoCo refuses fewer than 4 vertices, the caller drops it
+
+
+def bulge_mm(pieces, body: MeshQuery, regions=None) -> float:
+    """The farthest any piece's hull reaches outside the body (mm): hull facets' centres, edge
+    midpoints and vertices outside the body, at their distance to its surface; with
+    ``regions``, of the probes inside those boxes only."""
+    worst = 0.0
+    for P in pieces:
+        try:
+            h = ConvexHull(P)
+        except (QhullError, ValueError):
+            continue
+        tri = P[h.simplices]
+        probes = np.vstack([tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2,
+                            (tri[:, 2] + tri[:, 0]) / 2, P])
+        outside = ~body.contains(probes)
+        if regions:
+            outside &= np.any([np.all((probes >= lo) & (probes <= hi), axis=1) for lo, hi in regions], axis=0)
+        if outside.any():
+            d = body.distances(probes[outside], 50.0)
+            worst = max(worst, float(np.max(np.where(np.isfinite(d), d, 50.0))))
+    return worst
+
+
+# --------------------------------------------------------------------------- cache
+def cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "gafd-cad" / "pieces"
+
+
+def _key(kind: str, solid, extra, *params) -> str:
+    from ..occ import mesh
+
+    V, F = mesh.shape_mesh(solid, 0.05)
+    h = hashlib.sha256()
+    h.update(kind.encode())
+    h.update(np.round(V, 5).tobytes())
+    h.update(np.asarray(F, np.int64).tobytes())
+    h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
+    h.update(json.dumps([list(params), FORMAT, __version__]).encode())
+    return h.hexdigest()[:32]
+
+
+def _load(key: str) -> Body | None:
+    try:
+        with open(cache_dir() / f"{key}.pkl", "rb") as fh:
+            body = pickle.load(fh)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError):
+        return None
+    return Body(body.name, body.pieces, body.hfields, body.error_mm, 0.0, True, body.stats, body.support)
+
+
+def _save(key: str, body: Body) -> None:
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{key}.{os.getpid()}.pkl"
+        with open(tmp, "wb") as fh:
+            pickle.dump(body, fh)
+        os.replace(tmp, folder / f"{key}.pkl")
+    except OSError as e:  # a read-only home: no cache, the next run computes again
+        log.info("collision geometry cache not written (%s)", e)

@@ -1,0 +1,285 @@
+"""The verification stage: the nominal pick and N seeded picks under pose error on a process
+pool, the break-away margins, the fidelity of the collision geometry, and the verdict.
+
+The verdict is ``pass`` when the success rate reaches ``min_success``, ``fail`` below it, and
+``inconclusive`` when the fidelity bounds are missed (the fingers stop more than 0.3 mm short
+of the designed contacts at the nominal pose, or sink more than 0.2 mm into the part) or when a
+twice finer collision geometry moves the success rate by more than 10 points.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from ..options import resolve_workers
+from . import pieces
+from .inputs import SimInputs
+from .scene import SimSettings, build
+from .trial import Pick, PickSpec, PoseError, TrialResult
+
+log = logging.getLogger(__name__)
+
+#: fidelity bounds at the nominal pose (mm)
+MAX_SHORTFALL_MM = 0.3
+MAX_PENETRATION_MM = 0.2
+#: a finer geometry may move the success rate by this much before the verdict is inconclusive
+MAX_REFINE_SHIFT = 0.10
+FAILURES = ("not_lifted", "dropped", "slipped", "clash")
+
+
+@dataclass(frozen=True)
+class VerifyOptions:
+    trials: int = 50
+    pose_error_mm: float | None = None  # None: twice the design's --position-error
+    pose_error_deg: float = 5.0
+    min_success: float = 0.95
+    seed: int = 0
+    grip_force_n: float | None = None  # None: the template's minimum force, or what the payload asks if more
+    error_mm: float = 0.2  # the collision geometry's error where fingers and part meet
+    coarse_error_mm: float = 0.5  # elsewhere
+    refine_trials: int = 10  # trials rerun with a twice finer geometry
+    margins: bool = True
+    workers: int = 0
+    settings: SimSettings = field(default_factory=SimSettings)
+
+
+@dataclass(frozen=True)
+class Verification:
+    summary: dict  # the verification section of report.json
+    trials: tuple[TrialResult, ...]
+    scene: object = field(repr=False)  # scene.Scene: written as sim/scene.xml
+    frame_png: bytes | None = field(repr=False, default=None)
+    spec: PickSpec | None = None
+
+
+def wilson_lower(k: int, n: int, z: float = 1.959964) -> float:
+    """The Wilson score interval's lower end for k successes in n trials (95 %)."""
+    if n == 0:
+        return 0.0
+    p = k / n
+    return float((p + z * z / (2 * n) - z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n))
+
+
+def regions(inp: SimInputs, error=(2.0, 5.0), margin: float = 1.0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Where the part's geometry must be exact (C, lo-hi boxes): what the fingertips and the jaws
+    sweep on the way in (down from the approach's start, then along the stroke), grown by the
+    pose ``error`` (mm, deg) and a margin; elsewhere nothing of the hand comes near the part."""
+    out = []
+    lift = inp.approach_lift_mm + 5.0
+    stroke = inp.jaw_approach_mm - inp.jaw_grasp_mm  # how much further open the jaws come in
+    boxes = [(f.jaw, lo, hi) for f in inp.fingers for t in f.tips for lo, hi in [t.box()]]
+    boxes += [(int(b.name[-1]), b.lo, b.hi) for b in inp.boxes if b.name.startswith("jaw_")]
+    mm, deg = error
+    for jaw, lo, hi in boxes:
+        dx = (-1.0 if jaw == 1 else 1.0) * stroke
+        lo2 = np.minimum(lo, lo + np.array([dx, 0.0, -lift]))
+        hi2 = np.maximum(hi, hi + np.array([dx, 0.0, -lift]))
+        # the part turned by the pose error about its centre of mass moves by r sin(deg) there
+        r = float(np.max(np.linalg.norm(np.array([[x, y] for x in (lo2[0], hi2[0]) for y in (lo2[1], hi2[1])])
+                                        - inp.com_C[:2], axis=1)))
+        grow = margin + mm + r * np.sin(np.radians(deg))
+        out.append((lo2 - grow, hi2 + grow))
+    return out
+
+
+def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0)):
+    part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error), error_mm)
+    fingers = [pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm) for f in inp.fingers]
+    return part, fingers
+
+
+_WORK: dict = {}
+
+
+def _init(xml: str, assets: dict, spec: PickSpec, settings: SimSettings, force: float) -> None:
+    import mujoco
+
+    _WORK["pick"] = Pick(mujoco.MjModel.from_xml_string(xml, assets), spec, settings, force)
+
+
+def _trial(job):
+    i, err = job
+    return _WORK["pick"].run(i, err)
+
+
+def _ramp(job):
+    direction, torque, cap = job
+    return _WORK["pick"].breakaway(np.asarray(direction), torque, cap)
+
+
+def _pool(sc, spec, settings, force, workers):
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init, initargs=(sc.xml, sc.assets, spec, settings,
+                                                                                     force))
+
+
+def _error_mm(opts: VerifyOptions, inp: SimInputs) -> float:
+    return opts.pose_error_mm if opts.pose_error_mm is not None else 2 * inp.position_error_mm
+
+
+def _errors(opts: VerifyOptions, inp: SimInputs) -> list[PoseError]:
+    mm = _error_mm(opts, inp)
+    rng = np.random.default_rng(opts.seed)
+    return [PoseError(0.0, 0.0, 0.0)] + [PoseError.sample(rng, mm, opts.pose_error_deg) for _ in range(opts.trials)]
+
+
+def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None, scene=None) -> Verification:
+    """Verify one design in simulation (``scene``: a model to run as it is, e.g. one a user edited)."""
+    import mujoco
+
+    t0 = time.perf_counter()
+    force = opts.grip_force_n if opts.grip_force_n is not None else max(inp.grip_force_min_n, inp.payload_force_n)
+    spec = PickSpec.of(inp)
+    if scene is None:
+        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg))
+        sc = build(inp, part, fingers, opts.settings, force)
+        bodies = [part] + fingers
+    else:
+        sc, bodies = scene, []
+    t_geom = time.perf_counter() - t0
+    errors = _errors(opts, inp)
+    workers = max(1, min(resolve_workers(opts.workers), len(errors)))
+    ramps = []
+    if opts.margins:
+        cap_f = 4 * inp.mu * force + 5 * inp.weight_n
+        cap_t = cap_f * inp.torque_length_mm * 1e-3
+        for torque, cap in ((False, cap_f), (True, cap_t)):
+            for axis in range(3):
+                for sign in (1.0, -1.0):
+                    u = np.zeros(3)
+                    u[axis] = sign
+                    ramps.append((tuple(u), torque, cap))
+    total = len(errors) + len(ramps)
+    done = 0
+    t1 = time.perf_counter()
+    with _pool(sc, spec, opts.settings, force, workers) as pool:
+        results = []
+        for r in pool.map(_trial, list(enumerate(errors))):
+            results.append(r)
+            done += 1
+            if progress:
+                progress(done, total)
+        breaks = []
+        for b in pool.map(_ramp, ramps):
+            breaks.append(b)
+            done += 1
+            if progress:
+                progress(done, total)
+    t_trials = time.perf_counter() - t1
+    nominal, runs = results[0], results[1:]
+    k = sum(r.outcome == "success" for r in runs)
+    n = len(runs)
+    rate = k / n if n else float(nominal.outcome == "success")
+    refine = _refine(inp, opts, force, spec, errors, results, workers) if opts.refine_trials > 0 and bodies else None
+    fidelity = {
+        "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
+        "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
+        "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
+        "bodies": [b.to_dict() for b in bodies], "refined": refine,
+    }
+    bounds_ok = abs(nominal.shortfall_mm) <= MAX_SHORTFALL_MM and nominal.penetration_mm <= MAX_PENETRATION_MM
+    fidelity["within_bounds"] = bool(bounds_ok)
+    stable = refine is None or abs(refine["shift"]) <= MAX_REFINE_SHIFT
+    why = []
+    if abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
+        why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm)")
+    if nominal.penetration_mm > MAX_PENETRATION_MM:
+        why.append(f"they sink {nominal.penetration_mm:.2f} mm into the part (bound {MAX_PENETRATION_MM} mm)")
+    if not stable:
+        why.append(f"a twice finer geometry moves the success rate by {100 * refine['shift']:+.0f} points")
+    if why:
+        verdict = "inconclusive"
+    else:
+        verdict = "pass" if rate >= opts.min_success else "fail"
+    margins = _margins(ramps, breaks, inp) if ramps else None
+    frame = _frame(sc, spec, opts.settings, force)
+    summary = {
+        "engine": "MuJoCo", "version": mujoco.__version__, "settings": opts.settings.to_dict(),
+        "grip_force_n": force, "grip_force_template_min_n": inp.grip_force_min_n,
+        "grip_force_payload_n": inp.payload_force_n, "grip_force_held_n": nominal.grip_force_n,
+        "grip_force_spread": nominal.grip_force_spread,
+        "pose_error": {"mm": _error_mm(opts, inp), "deg": opts.pose_error_deg, "seed": opts.seed},
+        "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
+        "min_success": opts.min_success, "nominal": nominal.outcome,
+        "failures": {kind: sum(r.outcome == kind for r in runs) for kind in FAILURES},
+        "margins": margins, "fidelity": fidelity, "verdict": verdict, "inconclusive_reason": "; ".join(why),
+        "seconds": {"geometry": round(t_geom, 3), "trials": round(t_trials, 3),
+                    "per_trial": round(t_trials / max(total, 1) * workers, 3),
+                    "total": round(time.perf_counter() - t0, 3)},
+        "workers": workers,
+    }
+    return Verification(summary, tuple(results), sc, frame, spec)
+
+
+def _refine(inp, opts, force, spec, errors, results, workers) -> dict:
+    """The first ``refine_trials`` trials again with a twice finer collision geometry."""
+    part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
+                             (_error_mm(opts, inp), opts.pose_error_deg))
+    sc = build(inp, part, fingers, opts.settings, force)
+    jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
+    with _pool(sc, spec, opts.settings, force, workers) as pool:
+        fine = list(pool.map(_trial, jobs))
+    base = [r.outcome == "success" for r in results[1:1 + len(fine)]]
+    finer = [r.outcome == "success" for r in fine]
+    n = max(len(fine), 1)
+    return {"error_mm": opts.error_mm / 2, "trials": len(fine), "success_rate": sum(finer) / n,
+            "base_success_rate": sum(base) / n, "shift": (sum(finer) - sum(base)) / n,
+            "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers])}
+
+
+def _margins(ramps, breaks, inp) -> dict:
+    w = inp.weight_n
+    L = inp.torque_length_mm * 1e-3
+    out = {"force_n": {}, "torque_n_m": {}, "force_weights": {}, "torque_weights": {}, "rule":
+           "ramped at the nominal pose after the hold until the part slips 1 mm or 2 deg; torques as multiples of "
+           "the weight times the torque length L of the grasp model"}
+    for (u, torque, cap), b in zip(ramps, breaks):
+        axis = "xyz"[int(np.argmax(np.abs(u)))]
+        key = ("+" if max(u) > 0 else "-") + axis
+        v = None if not np.isfinite(b) else b
+        if torque:
+            out["torque_n_m"][key] = v
+            out["torque_weights"][key] = None if v is None else v / (w * L)
+        else:
+            out["force_n"][key] = v
+            out["force_weights"][key] = None if v is None else v / w
+    out["force_cap_n"] = ramps[0][2]
+    out["torque_cap_n_m"] = ramps[-1][2]
+    return out
+
+
+def _frame(sc, spec, settings, force) -> bytes | None:
+    """A picture of the nominal pick at the end of the hold (MuJoCo's off-screen renderer)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        import mujoco
+
+        m = sc.model()
+        pick = Pick(m, spec, settings, force)
+        pick.reset(PoseError(0.0, 0.0, 0.0))
+        sched = pick._schedule()
+        pick.step_to(sched[4], pick.trajectory(sched, sched[4]))
+        with mujoco.Renderer(m, 480, 640) as r:
+            cam = mujoco.MjvCamera()
+            cam.lookat[:] = pick.d.xpos[pick.part_b]
+            cam.distance = 0.35
+            cam.azimuth, cam.elevation = 135.0, -25.0
+            r.update_scene(pick.d, cam)
+            img = r.render()
+        from ..png import encode
+
+        return encode(img)
+    except Exception as e:  # noqa: BLE001 - a missing GL context costs the picture, not the verification
+        log.warning("no rendered frame of the simulation (%s)", e)
+        return None
+
+
+__all__ = ["VerifyOptions", "Verification", "verify", "wilson_lower", "asdict", "replace"]

@@ -1,0 +1,378 @@
+"""One simulated pick: approach, close, lift, hold, shake; and the break-away ramps.
+
+The hand follows a prescribed path (its six joints' positions and velocities are set every
+step, so the contact solver sees the fingers' true velocities); the jaws follow their servos.
+The part starts displaced by the trial's pose error in the table plane and turned about the
+vertical axis through its centre of mass.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..kinds import GraspType
+from .scene import MM, SimSettings
+
+G = 9.81
+#: the part moved more than this before the jaws closed: the fingers hit it on the way in
+CLASH_MM, CLASH_DEG = 1.0, 2.0
+#: success: the part stays within these of its pose in the hand from the end of closing to the end
+SLIP_MM, SLIP_DEG = 2.0, 3.0
+#: lifted: the part rose at least this fraction of the lift
+RISE_FRACTION = 0.95
+#: dropped: at the end it is this far from its pose in the hand (or back near the table)
+DROP_MM = 20.0
+#: break-away: the ramp stops at this slip
+BREAK_MM, BREAK_DEG = 1.0, 2.0
+
+
+@dataclass(frozen=True)
+class PoseError:
+    dx_mm: float  # in the table plane, along the closing axis
+    dy_mm: float  # in the table plane, across it
+    yaw_deg: float  # about the vertical through the centre of mass
+
+    @staticmethod
+    def sample(rng: np.random.Generator, mm: float, deg: float) -> "PoseError":
+        x, y, a = rng.uniform(-1.0, 1.0, 3)
+        return PoseError(float(x * mm), float(y * mm), float(a * deg))
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    index: int
+    error: PoseError
+    outcome: str  # success | not_lifted (not gripped) | dropped (gripped, then lost) | slipped | clash
+    rise_mm: float
+    slip_mm: float  # the largest displacement in the hand from the end of closing on
+    slip_deg: float
+    grip_force_n: float  # finger 1's mean contact force on the part along the closing axis, through the hold
+    grip_force_spread: float  # (max - min) / mean of that force through the hold
+    shortfall_mm: float  # the fingers stopped this far short of the designed contacts (per side)
+    penetration_mm: float  # the deepest finger-part penetration through the hold
+    seconds: float
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.update(d.pop("error"))
+        return d
+
+
+@dataclass(frozen=True)
+class PickSpec:
+    """The numbers a trial needs besides the model (picklable, for the worker processes)."""
+
+    grasp_type: str
+    jaw_grasp_mm: float
+    jaw_approach_mm: float
+    jaw_range_mm: tuple[float, float]
+    approach_lift_mm: float
+    com_C: tuple[float, float, float]
+
+    @staticmethod
+    def of(inp) -> "PickSpec":
+        return PickSpec(str(inp.grasp_type), inp.jaw_grasp_mm, inp.jaw_approach_mm, inp.jaw_range(1),
+                        inp.approach_lift_mm, tuple(map(float, inp.com_C)))
+
+
+class Pick:
+    """A model of one design, run trial after trial (a fresh state each time)."""
+
+    def __init__(self, model, inp: PickSpec, s: SimSettings, grip_force_n: float):
+        import mujoco
+
+        self.mj = mujoco
+        self.m, self.inp, self.s, self.F = model, inp, s, grip_force_n
+        self.d = mujoco.MjData(model)
+        jid = {n: model.joint(n).id for n in ("hand_x", "hand_y", "hand_z", "hand_rx", "hand_ry", "hand_rz",
+                                                "jaw1", "jaw2", "part")}
+        self.hand_q = np.array([model.jnt_qposadr[jid[n]] for n in ("hand_x", "hand_y", "hand_z", "hand_rx",
+                                                                      "hand_ry", "hand_rz")])
+        self.hand_v = np.array([model.jnt_dofadr[jid[n]] for n in ("hand_x", "hand_y", "hand_z", "hand_rx",
+                                                                     "hand_ry", "hand_rz")])
+        self.jaw_q = np.array([model.jnt_qposadr[jid["jaw1"]], model.jnt_qposadr[jid["jaw2"]]])
+        self.part_q = model.jnt_qposadr[jid["part"]]
+        self.part_b = model.body("part").id
+        self.hand_b = model.body("hand").id
+        self.part_geoms = set(np.nonzero(model.geom_bodyid == self.part_b)[0])
+        self.finger_geoms = set(np.nonzero(np.isin(model.geom_bodyid, [model.body("jaw1").id,
+                                                                        model.body("jaw2").id]))[0])
+        self.jaw1_geoms = set(np.nonzero(model.geom_bodyid == model.body("jaw1").id)[0])
+        self.q_a = inp.jaw_approach_mm - inp.jaw_grasp_mm  # the jaws' joints at the approach
+        ext = inp.grasp_type != GraspType.INTERNAL
+        lo, hi = inp.jaw_range_mm
+        # the servo's target runs past the end of the stroke: blocked, the jaw presses with the full force
+        self.q_end = (lo if ext else hi) - (1 if ext else -1) * 2 * s.servo_full_force_error_m / MM
+        self.lift0 = (inp.approach_lift_mm * MM) + s.approach_clearance_m
+
+    # ------------------------------------------------------------------ the motion
+    def _schedule(self):
+        """End times (s) of: settling, the approach, the closing, the lift, the hold."""
+        s = self.s
+        t = [s.settle_s]
+        t.append(t[-1] + self.lift0 / s.approach_speed_m_s)
+        t.append(t[-1] + abs(self.q_end - self.q_a) * MM / s.jaw_speed_m_s + s.close_settle_s)
+        t.append(t[-1] + 2 * s.lift_m / s.lift_speed_m_s)  # a cycloid peaking at the lift speed
+        t.append(t[-1] + s.hold_s)
+        return t
+
+    def duration(self, sched, shake: bool = True) -> float:
+        s = self.s
+        return sched[4] + (3 * s.shake_periods / s.shake_hz + 3 * s.shake_periods / s.rotary_hz if shake else 0.0)
+
+    def trajectory(self, sched, t_end: float, shake: bool = True):
+        """The hand's joints (n, 6) (x, y, z, rx, ry, rz relative to the grasp pose; m, rad), their
+        velocities, and the jaws' servo targets (n,) at every step up to ``t_end``; without
+        ``shake`` the hand stays still after the hold (the ramps)."""
+        s, dt = self.s, self.m.opt.timestep
+        t = np.arange(int(np.ceil(t_end / dt)) + 2) * dt
+        q = np.zeros((len(t), 6))
+        q[:, 2] = np.where(t < sched[0], self.lift0, np.maximum(0.0, self.lift0 - (t - sched[0]) * s.approach_speed_m_s))
+        q[t >= sched[1], 2] = 0.0
+        u = np.clip((t - sched[2]) / (sched[3] - sched[2]), 0.0, 1.0)
+        q[:, 2] += np.where(t >= sched[2], s.lift_m * (u - np.sin(2 * np.pi * u) / (2 * np.pi)), 0.0)
+        shake = t - sched[4] if shake else np.full_like(t, -1.0)
+        lin, rot = s.shake_periods / s.shake_hz, s.shake_periods / s.rotary_hz
+        for k in range(3):  # linear along x, y, z of the hand, then rotary about them, one after the other
+            r = (shake - k * lin) / lin
+            on = (r >= 0) & (r < 1)
+            q[on, k] += _shake(r[on], s.shake_periods) * self._linear_amp
+            r = (shake - 3 * lin - k * rot) / rot
+            on = (r >= 0) & (r < 1)
+            q[on, 3 + k] = _shake(r[on], s.shake_periods) * self._rotary_amp
+        v = np.gradient(q, dt, axis=0)
+        step = np.clip((t - sched[1]) * s.jaw_speed_m_s / MM, 0.0, abs(self.q_end - self.q_a))
+        target = np.where(t < sched[1], self.q_a, self.q_a + np.sign(self.q_end - self.q_a) * step) * MM
+        return q, v, target
+
+    @property
+    def _linear_amp(self) -> float:
+        """Amplitude (m) whose windowed shake peaks at shake_g."""
+        w = 2 * np.pi * self.s.shake_hz
+        return self.s.shake_g * G / (w * w * _PEAK[self.s.shake_periods])
+
+    @property
+    def _rotary_amp(self) -> float:
+        return np.radians(self.s.rotary_deg) / _AMP_PEAK[self.s.shake_periods]
+
+    # ------------------------------------------------------------------ one run
+    def reset(self, err: PoseError) -> None:
+        mj, m, d = self.mj, self.m, self.d
+        mj.mj_resetData(m, d)
+        c = self.inp.com_C
+        com = np.array([c[0], -c[1], -c[2]]) * MM
+        a = np.radians(err.yaw_deg)
+        Rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        pos = com - Rz @ com + np.array([err.dx_mm, err.dy_mm, 0.0]) * MM
+        d.qpos[self.part_q:self.part_q + 3] = pos
+        d.qpos[self.part_q + 3:self.part_q + 7] = [np.cos(a / 2), 0, 0, np.sin(a / 2)]
+        d.qpos[self.jaw_q] = self.q_a * MM
+        d.ctrl[:] = self.q_a * MM
+        d.qpos[self.hand_q] = [0.0, 0.0, self.lift0, 0.0, 0.0, 0.0]
+        mj.mj_forward(m, d)
+
+    def _rel(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.d
+        Rh = d.xmat[self.hand_b].reshape(3, 3)
+        Rp = d.xmat[self.part_b].reshape(3, 3)
+        return Rh.T @ (d.xpos[self.part_b] - d.xpos[self.hand_b]), Rh.T @ Rp
+
+    def squeeze(self) -> float:
+        """The force (N) finger 1 presses on the part along the closing axis: the normal forces of
+        their contacts (MuJoCo's mj_contactForce), summed in the world frame."""
+        mj, m, d = self.mj, self.m, self.d
+        f6, total = np.zeros(6), 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.exclude or c.efc_address < 0:
+                continue
+            g1, g2 = c.geom1, c.geom2
+            if not ((g1 in self.part_geoms and g2 in self.jaw1_geoms) or (g2 in self.part_geoms and g1 in self.jaw1_geoms)):
+                continue
+            mj.mj_contactForce(m, d, i, f6)
+            total += abs(float((c.frame.reshape(3, 3).T @ f6[:3])[0]))
+        return total
+
+    def grip_ramp(self, start_n: float, end_n: float, ramp_s: float = 3.0, slip_mm: float = 0.25,
+                  slip_deg: float = 0.5) -> float:
+        """The grip force (N) at which the held part starts to slip (``slip_mm`` or ``slip_deg``)
+        while the jaws' force limit ramps from ``start_n`` down to ``end_n``; nan when it holds."""
+        sched = self._schedule()
+        traj = self.trajectory(sched, sched[4] + ramp_s, shake=False)
+        self._held_state(sched, traj)
+        ref_p, ref_R = self._rel()
+        t0, m = self.d.time, self.m
+        limits = m.actuator_forcerange.copy()
+        state = {"f": start_n}
+
+        def force(t):  # not a push: the jaws' force limit follows the ramp
+            state["f"] = start_n + (end_n - start_n) * min(1.0, (t - t0) / ramp_s)
+            m.actuator_forcerange[:] = [-state["f"], state["f"]]
+            return np.zeros(6)
+
+        def watch():
+            p, R = self._rel()
+            return np.linalg.norm(p - ref_p) / MM > slip_mm or _angle(ref_R.T @ R) > slip_deg
+
+        try:
+            self.step_to(t0 + ramp_s, traj, force=force, watch=watch)
+        finally:
+            m.actuator_forcerange[:] = limits
+        return state["f"] if self.d.time < t0 + ramp_s - 1e-9 else float("nan")
+
+    def _touching(self) -> bool:
+        """Both fingers touch the part."""
+        d, seen = self.d, set()
+        for c in d.contact[:d.ncon]:
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in self.part_geoms and b in self.finger_geoms:
+                    seen.add(1 if b in self.jaw1_geoms else 2)
+        return seen == {1, 2}
+
+    def _penetration(self) -> float:
+        d = self.d
+        worst = 0.0
+        for c in d.contact[:d.ncon]:
+            g1, g2 = c.geom1, c.geom2
+            if (g1 in self.part_geoms and g2 in self.finger_geoms) or (g2 in self.part_geoms and g1 in self.finger_geoms):
+                worst = max(worst, -float(c.dist))
+        return worst / MM
+
+    def step_to(self, t_end: float, traj, force=None, watch=None) -> float:
+        """Advance to ``t_end`` along ``traj`` (:meth:`trajectory`); ``force(t) -> (6,)`` pushes
+        the part (world force and torque); ``watch()`` returning True stops early."""
+        m, d, mj = self.m, self.d, self.mj
+        q, v, target = traj
+        dt = m.opt.timestep
+        while d.time < t_end - 1e-12:
+            i = int(round(d.time / dt))
+            d.qpos[self.hand_q] = q[i]
+            d.qvel[self.hand_v] = v[i]
+            d.ctrl[:] = target[i]
+            if force is not None:
+                d.xfrc_applied[self.part_b] = force(d.time)
+            mj.mj_step(m, d)
+            if watch is not None and i % 4 == 0 and watch():
+                break
+        return d.time
+
+    def run(self, index: int, err: PoseError, shake: bool = True) -> TrialResult:
+        t0 = time.perf_counter()
+        self.reset(err)
+        sched = self._schedule()
+        traj = self._traj(sched, shake)
+        d = self.d
+        self.step_to(sched[0], traj)
+        settled_p = d.xpos[self.part_b].copy()
+        settled_R = d.xmat[self.part_b].reshape(3, 3).copy()
+        self.step_to(sched[1], traj)
+        moved = np.linalg.norm(d.xpos[self.part_b] - settled_p) / MM
+        turned = _angle(settled_R.T @ d.xmat[self.part_b].reshape(3, 3))
+        clash = moved > CLASH_MM or turned > CLASH_DEG
+        self.step_to(sched[2], traj)
+        # short of the contacts: still open (external), or not yet open enough (internal)
+        shortfall = (1.0 if self.inp.grasp_type != GraspType.INTERNAL else -1.0) * float(np.mean(d.qpos[self.jaw_q])) / MM
+        ref_p, ref_R = self._rel()
+        gripped = self._touching()
+        worst = [0.0, 0.0]
+
+        def watch():
+            p, R = self._rel()
+            worst[0] = max(worst[0], float(np.linalg.norm(p - ref_p)) / MM)
+            worst[1] = max(worst[1], _angle(ref_R.T @ R))
+            return worst[0] > 3 * DROP_MM
+
+        self.step_to(sched[3], traj, watch=watch)
+        forces, pen = [], 0.0
+        while d.time < sched[4] - 1e-12 and worst[0] <= 3 * DROP_MM:
+            self.step_to(min(sched[4], d.time + 0.01), traj, watch=watch)
+            forces.append(self.squeeze())
+            pen = max(pen, self._penetration())
+        rise = (d.xpos[self.part_b][2] - settled_p[2]) / MM
+        if shake:
+            self.step_to(self.duration(sched), traj, watch=watch)
+        end_p, _ = self._rel()
+        dropped = float(np.linalg.norm(end_p - ref_p)) / MM > DROP_MM or d.xpos[self.part_b][2] - settled_p[2] < 0.5 * self.s.lift_m
+        if clash:
+            outcome = "clash"
+        elif not gripped:  # the fingers closed on nothing (or on the part's side only one of them)
+            outcome = "not_lifted"
+        elif dropped or rise < RISE_FRACTION * self.s.lift_m / MM:  # gripped, then lost on the way up
+            outcome = "dropped"
+        elif worst[0] > SLIP_MM or worst[1] > SLIP_DEG:
+            outcome = "dropped"
+        elif worst[0] > SLIP_MM or worst[1] > SLIP_DEG:
+            outcome = "slipped"
+        else:
+            outcome = "success"
+        f = np.array(forces) if forces else np.zeros(1)
+        return TrialResult(index, err, outcome, float(rise), worst[0], worst[1], float(f.mean()),
+                           float((f.max() - f.min()) / max(f.mean(), 1e-9)), shortfall, pen, time.perf_counter() - t0)
+
+    def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> float:
+        """The force (N) or torque (N m) along ``direction`` (world) at which the held part slips
+        1 mm or 2 deg, ramped from zero to ``cap``; ``inf`` when it holds at the cap."""
+        sched = self._schedule()
+        traj = self.trajectory(sched, sched[4] + ramp_s, shake=False)
+        self._held_state(sched, traj)
+        ref_p, ref_R = self._rel()
+        t_start = self.d.time
+        u = np.asarray(direction, float) / np.linalg.norm(direction)
+
+        def force(t):
+            f = np.zeros(6)
+            f[3 if torque else 0:6 if torque else 3] = u * cap * min(1.0, (t - t_start) / ramp_s)
+            return f
+
+        def watch():
+            p, R = self._rel()
+            return np.linalg.norm(p - ref_p) / MM > BREAK_MM or _angle(ref_R.T @ R) > BREAK_DEG
+
+        self.step_to(t_start + ramp_s, traj, force=force, watch=watch)
+        t = self.d.time - t_start
+        return float(cap * t / ramp_s) if t < ramp_s - 1e-9 else float("inf")
+
+
+    def _held_state(self, sched, traj) -> None:
+        """The nominal pick at the end of the hold: simulated once, then restored for every ramp."""
+        mj, m, d = self.mj, self.m, self.d
+        spec = mj.mjtState.mjSTATE_INTEGRATION
+        if getattr(self, "_held", None) is None:
+            self.reset(PoseError(0.0, 0.0, 0.0))
+            self.step_to(sched[4], traj)
+            self._held = np.empty(mj.mj_stateSize(m, spec))
+            mj.mj_getState(m, d, self._held, spec)
+        else:
+            mj.mj_setState(m, d, self._held, spec)
+            mj.mj_forward(m, d)
+
+    def _traj(self, sched, shake: bool):
+        key = (tuple(sched), shake)
+        if getattr(self, "_cache", (None,))[0] != key:
+            self._cache = (key, self.trajectory(sched, self.duration(sched, shake), shake))
+        return self._cache[1]
+
+
+def _shake(u: np.ndarray, periods: int) -> np.ndarray:
+    """A windowed sine over [0, 1): ``periods`` periods under a Hann window (smooth ends)."""
+    return np.sin(2 * np.pi * periods * u) * np.sin(np.pi * u) ** 2
+
+
+def _peaks(periods: int) -> tuple[float, float]:
+    """The windowed sine's peak acceleration and peak value, per unit amplitude, relative to a
+    plain sine of the same frequency."""
+    u = np.linspace(0, 1, 20001)
+    x = _shake(u, periods)
+    a = np.gradient(np.gradient(x, u), u) / (2 * np.pi * periods) ** 2
+    return float(np.abs(a).max()), float(np.abs(x).max())
+
+
+_PEAK = {n: _peaks(n)[0] for n in (1, 2, 3)}
+_AMP_PEAK = {n: _peaks(n)[1] for n in (1, 2, 3)}
+
+
+def _angle(R: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))))

@@ -1,0 +1,228 @@
+"""The verification stage: its physics against hand calculations, that it tells good fingers from
+weak ones, that cavities survive the collision geometry, its outputs and its bad inputs."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import PARTS, one_line_error, run_cli
+from simparts import box_grasp
+
+from gafd_cad.verify import scene, trial
+from gafd_cad.verify.stage import geometry, wilson_lower
+
+mujoco = pytest.importorskip("mujoco")
+
+
+def _pick(inp, force):
+    part, fingers = geometry(inp, 0.2, 0.5, (0.0, 0.0))
+    s = scene.SimSettings()
+    sc = scene.build(inp, part, fingers, s, force)
+    return trial.Pick(sc.model(), trial.PickSpec.of(inp), s, force)
+
+
+def test_pads_at_the_centre_of_mass_slip_at_weight_over_two_mu():
+    """Hand physics: two flat pads hold a box by friction alone until 2 mu F < m g."""
+    inp = box_grasp(mu=0.5)
+    expect = inp.weight_n / (2 * inp.mu)
+    pick = _pick(inp, 2.5 * expect)
+    found = pick.grip_ramp(2.5 * expect, 0.2 * expect)
+    assert abs(found / expect - 1) < 0.10, (found, expect)
+
+
+def test_small_tips_off_the_centre_of_mass_turn_at_the_torsional_threshold():
+    """Held 20 mm off its centre of mass by small tips, the weight's torque about the closing
+    axis must be carried by torsional friction: per contact (f/mu N)^2 + (tau/(mu gamma N))^2 = 1,
+    so it turns below N = (m g / 2 mu) sqrt(1 + (d / gamma)^2)."""
+    d, gamma = 20.0, 5.0
+    inp = box_grasp(contact_y=d, tip=(2.0, 2.0), torsion_lever_mm=gamma, mu=0.5)
+    expect = inp.weight_n / (2 * inp.mu) * np.sqrt(1 + (d / gamma) ** 2)
+    pick = _pick(inp, 2.5 * expect)
+    found = pick.grip_ramp(2.5 * expect, 0.2 * expect)
+    assert abs(found / expect - 1) < 0.10, (found, expect)
+
+
+def test_grip_force_stays_at_its_setting_through_the_hold_and_shake():
+    inp = box_grasp()
+    pick = _pick(inp, 3.0)
+    r = pick.run(0, trial.PoseError(0.0, 0.0, 0.0))
+    assert r.outcome == "success", r
+    assert abs(r.grip_force_n / 3.0 - 1) < 0.05 and r.grip_force_spread < 0.05, r
+    assert r.rise_mm > 95.0 and r.slip_mm < 2.0
+
+
+def test_too_little_grip_drops_the_part():
+    inp = box_grasp()
+    force = 0.5 * inp.weight_n / (2 * inp.mu)
+    r = _pick(inp, force).run(0, trial.PoseError(0.0, 0.0, 0.0))
+    assert r.outcome in ("dropped", "slipped", "not_lifted"), r
+
+
+def test_wilson_lower_bound():
+    assert wilson_lower(50, 50) == pytest.approx(0.92865, abs=1e-4)  # 50/50: z^2 / (n + z^2) below 1
+    assert wilson_lower(0, 10) == 0.0
+    assert wilson_lower(25, 50) == pytest.approx(0.3664, abs=1e-3)
+
+
+# --------------------------------------------------------------------------- the shipped parts
+def test_lamp_cap_run_writes_a_verification(cap_run):
+    out, rep, r = cap_run
+    v = rep["verification"]
+    assert v["trials"] >= 50 and len(json.loads((out / "verification.json").read_text())["trial_results"]) == v["trials"] + 1
+    assert 0.0 <= v["wilson_lower_95"] <= v["success_rate"] <= 1.0
+    assert v["verdict"] in ("pass", "fail", "inconclusive")
+    assert set(v["margins"]["force_n"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
+    assert set(v["margins"]["torque_n_m"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
+    f = v["fidelity"]
+    assert f["shortfall_mm"] is not None and f["penetration_mm"] >= 0.0
+    assert re.search(r"verify +(PASS|FAIL|INCONCLUSIVE): \d+/50 picks held", r.stdout), r.stdout
+    assert "Verification in simulation" in (out / "report.html").read_text()
+    # the model a user opens: MuJoCo loads it from the folder and steps it
+    m = mujoco.MjModel.from_xml_path(str(out / "sim" / "scene.xml"))
+    d = mujoco.MjData(m)
+    z0 = d.xpos[m.body("part").id][2]
+    for _ in range(200):
+        mujoco.mj_step(m, d)
+    assert np.all(np.isfinite(d.qpos)) and abs(d.xpos[m.body("part").id][2] - z0) < 1e-3  # it rests on the table
+
+
+def test_designed_fingers_pass_and_weak_pads_fail(ball_run, tmp_path):
+    """The stage discriminates: the ball's designed fingers at the template's force pass; flat pads at
+    the same contacts with a grip too small for the ball's weight drop it (a brass ball of the same
+    shape, 16 g: a 2 g ball's threshold, 16 mN, would be below what a jaw's servo moves in time)."""
+    _, rep, _ = ball_run
+    assert rep["verification"]["verdict"] == "pass", rep["verification"]
+    out = tmp_path / "pads"
+    brass = 1970.7e-9 * 8500 * 9.81  # N: the ball's volume (mm3) in brass
+    weak = brass / (2 * 0.65) * 0.3
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--method", "pads", "--grip-force", f"{weak:.6f}",
+                "--part-material", "brass", "--trials", "4", "--no-html")
+    assert r.returncode == 0, r.stderr
+    v = json.loads((out / "report.json").read_text())["verification"]
+    assert v["verdict"] == "fail" and v["successes"] == 0, v
+    assert v["failures"]["dropped"] + v["failures"]["slipped"] + v["failures"]["not_lifted"] == v["trials"]
+
+
+def _probe_clear(xml_path, centre_world, radius, geoms):
+    """The smallest distance from a probe sphere to any of ``geoms`` (collision geoms only)."""
+    xml = xml_path.read_text().replace(
+        "<worldbody>", f'<worldbody><body name="probe" pos="{" ".join(map(str, centre_world))}">'
+                       f'<geom name="probe" type="sphere" size="{radius}" contype="0" conaffinity="0"/></body>', 1)
+    m = mujoco.MjModel.from_xml_string(xml, {f"meshes/{p.name}": p.read_bytes()
+                                             for p in (xml_path.parent / "meshes").iterdir()})
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    probe = m.geom("probe").id
+    best = np.inf
+    for g in range(m.ngeom):
+        name = m.geom(g).name
+        if any(name.startswith(p) for p in geoms) and m.geom_contype[g] & 1:  # what the hand and the part collide with (not the support hull, not visuals)
+            best = min(best, mujoco.mj_geomDistance(m, d, probe, g, 0.05, None))
+    return best
+
+
+def _c2w(p):
+    return np.array([p[0], -p[1], -p[2]]) * 1e-3
+
+
+def test_cavities_survive_the_collision_geometry(cap_run, ball_run):
+    """A probe in the lamp cap's cavity (away from the fingers) touches no part geometry; a probe
+    inside the ball's imprint on a fingertip touches no finger geometry (hulls would fill both)."""
+    from scipy.spatial import Delaunay
+
+    from gafd_cad.meshquery import MeshQuery
+    from gafd_cad.occ import mesh, topo
+    from gafd_cad.verify.inputs import from_folder
+
+    out, _, _ = cap_run
+    inp = from_folder(out)
+    V, F = mesh.shape_mesh(inp.part_solid, 0.1)
+    part, hull = MeshQuery(V, F), Delaunay(V[np.unique(F)])
+    lo, hi = topo.bbox(inp.part_solid)
+    g = np.stack(np.meshgrid(*[np.linspace(a, b, 14) for a, b in zip(lo, hi)]), -1).reshape(-1, 3)
+    fingers = [MeshQuery(*mesh.shape_mesh(f.solid, 0.1)) for f in inp.fingers]
+    # in the cavity: inside the part's hull (a hull decomposition would fill it), outside the part,
+    # and the farthest there from the part and the fingers
+    cand = g[(hull.find_simplex(g) >= 0) & ~part.contains(g)]
+    clear = np.min([part.distances(cand, 50.0)] + [f.distances(cand, 50.0) for f in fingers], axis=0)
+    assert clear.max() > 3.0
+    p = cand[int(np.argmax(clear))]
+    assert _probe_clear(out / "sim" / "scene.xml", _c2w(p), 0.001, ["part_", "finger_"]) > 0.0
+    out, _, _ = ball_run
+    inp = from_folder(out)
+    tip = inp.fingers[0].tips[0]
+    # 1.5 mm inside the ball from the contact: inside the imprint, where the ball's material is
+    centre = inp.com_C
+    contact = np.asarray(tip.contact, float)
+    p = contact + (centre - contact) / np.linalg.norm(centre - contact) * 1.5
+    assert _probe_clear(out / "sim" / "scene.xml", _c2w(p), 0.0005, ["finger_"]) > 0.0
+
+
+# --------------------------------------------------------------------------- gafd-cad verify OUT
+@pytest.fixture(scope="module")
+def verified(ball_run, tmp_path_factory):
+    src, _, _ = ball_run
+    out = tmp_path_factory.mktemp("verify") / "ball"
+    shutil.copytree(src, out)
+    return out
+
+
+def test_verify_subcommand_reuses_the_cached_geometry(verified):
+    r = run_cli("verify", verified, "--trials", "4", "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["trials"] == 4 and all(b["cached"] for b in s["fidelity"]["bodies"]), s["fidelity"]["bodies"]
+    rep = json.loads((verified / "report.json").read_text())
+    assert rep["verification"]["trials"] == 4
+    assert json.loads((verified / "verification.json").read_text())["trials"] == 4
+    assert (verified / "report.html").read_text().count("Verification in simulation") == 1
+
+
+def test_verify_a_folder_with_no_design(tmp_path):
+    out = tmp_path / "empty"
+    out.mkdir()
+    one_line_error(run_cli("verify", out), 3, r"holds no finished design .*params\.yaml", out)
+
+
+def test_verify_a_corrupt_scene(verified, tmp_path):
+    out = tmp_path / "corrupt"
+    shutil.copytree(verified, out)
+    (out / "sim" / "scene.xml").write_text("<mujoco><worldbody><geom type='nonsense'/></worldbody>")
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    r = run_cli("verify", out, "--use-scene")
+    assert r.returncode == 5, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "scene.xml is not a MuJoCo model" in lines[0] and "Traceback" not in r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before  # nothing half-written
+    assert not list(out.glob(".verify-*"))
+
+
+def test_verify_a_part_too_heavy_for_the_gripper(verified, tmp_path):
+    out = tmp_path / "heavy"
+    shutil.copytree(verified, out)
+    params = yaml.safe_load((out / "params.yaml").read_text())
+    g = yaml.safe_load(open(params["gripper"]["file"]).read())
+    g["max_payload_kg"] = 0.0005  # the ball weighs 2 g
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(g))
+    params["gripper"]["file"] = str(tmp_path / "tiny.yaml")
+    (out / "params.yaml").write_text(yaml.safe_dump(params))
+    before = (out / "verification.json").read_bytes()
+    r = run_cli("verify", out)
+    assert r.returncode == 8, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and re.search(r"weighs .* more than the 0.0005 kg payload", lines[0]), r.stderr
+    assert (out / "verification.json").read_bytes() == before
+
+
+def test_require_verified_moves_on_and_says_why(tmp_path):
+    """A grip far too small for any set: every clash-free design fails its verification, exit 11."""
+    out = tmp_path / "o"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--require-verified", "--grip-force", "0.001",
+                "--trials", "2", "--max-attempts", "2", "--no-html")
+    one_line_error(r, 11, r"pass the verification; 2 were clash-free but failed it", out)
