@@ -9,7 +9,9 @@ shake under pose error).
 For each part and method: the verdict, the success rate and its Wilson 95 % lower bound, the
 weakest break-away force (as multiples of the weight), the time of the collision geometry, per
 trial and in all; then a second ``gafd-cad verify`` of the same folder, whose time over the
-first's is the cache ratio (the geometry comes from the cache).  Writes verify_methods.{csv,md}.
+first's is the cache ratio (geometry and simulated picks from the cache), and a third with
+``--fresh`` (geometry from the cache, every pick simulated again: its ratio, and whether it
+gives the same success rate, i.e. whether the runs are deterministic).  Writes verify_methods.{csv,md}.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def _run(cmd: list[str], cache: Path) -> tuple[subprocess.CompletedProcess, floa
     return r, time.perf_counter() - t0
 
 
-def one(part: Path, extra: list[str], method: str, trials: int, out: Path) -> dict:
+def one(part: Path, extra: list[str], method: str, trials: int, out: Path, fresh: bool = True) -> dict:
     cmd = [sys.executable, "-m", "gafd_cad", str(part), *extra, "--method", method, "--trials", str(trials),
            "--no-html", "-q", "-o", str(out), "--force"]
     r, secs = _run(cmd, out.parent / f"{out.name}-cache")
@@ -61,26 +63,19 @@ def one(part: Path, extra: list[str], method: str, trials: int, out: Path) -> di
         s2 = json.loads(r2.stdout)
         row["second_verify_s"] = s2["seconds"]["total"]
         row["second_over_first"] = round(s2["seconds"]["total"] / max(v["seconds"]["total"], 1e-9), 2)
+    if not fresh:
+        return row
+    r3, _ = _run([sys.executable, "-m", "gafd_cad", "verify", str(out), "--trials", str(trials), "--json", "--fresh"],
+                 out.parent / f"{out.name}-cache")
+    if r3.returncode == 0:
+        s3 = json.loads(r3.stdout)
+        row["fresh_verify_s"] = s3["seconds"]["total"]
+        row["fresh_over_first"] = round(s3["seconds"]["total"] / max(v["seconds"]["total"], 1e-9), 2)
+        row["fresh_same_rate"] = s3["success_rate"] == v["success_rate"]
     return row
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--corpus", type=int, default=100, help="at most this many corpus parts (in name order)")
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
-    args = ap.parse_args(argv)
-    parts = [(ROOT / "parts" / "ping_pong_ball.step", []), (ROOT / "parts" / "emergency_lamp_cap.step",
-                                                            ["--grasp", "internal"])]
-    if CORPUS.is_dir():
-        parts += [(p, []) for p in sorted(CORPUS.glob("*.st*p"))[:args.corpus]]
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for part, extra in parts:
-            for m in METHODS:
-                row = one(part, extra, m, args.trials, Path(tmp) / f"{part.stem}-{m}")
-                rows.append(row)
-                print(json.dumps(row), flush=True)
+def _write(args, rows: list[dict], left: list[str], secs: float) -> str:
     args.out.mkdir(parents=True, exist_ok=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: list(rows[0]).index(k) if k in rows[0] else 99)
     with open(args.out / "verify_methods.csv", "w", newline="") as fh:
@@ -88,12 +83,45 @@ def main(argv=None) -> int:
         w.writeheader()
         w.writerows(rows)
     cols = ["part", "method", "verdict", "success", "bound", "failures", "weakest_pull_weights", "geometry_s",
-            "per_trial_s", "verify_s", "second_over_first"]
-    lines = [f"`python bench/verify_methods.py --trials {args.trials} --corpus {args.corpus}`", "",
+            "per_trial_s", "verify_s", "second_over_first", "fresh_over_first", "fresh_same_rate"]
+    lines = [f"`python bench/verify_methods.py --trials {args.trials} --corpus {args.corpus} "
+             f"--fresh-parts {args.fresh_parts}" + (f" --minutes {args.minutes:g}" if args.minutes else "")
+             + f"` ({secs / 60:.0f} min)", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
-    (args.out / "verify_methods.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    if left:
+        lines += ["", f"Not run (the --minutes limit): {', '.join(left)}."]
+    text = "\n".join(lines) + "\n"
+    (args.out / "verify_methods.md").write_text(text)
+    return text
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--corpus", type=int, default=100, help="at most this many corpus parts (in name order)")
+    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
+    ap.add_argument("--minutes", type=float, default=0.0,
+                    help="start no new part after this many minutes (0: no limit); the table names the parts left out")
+    ap.add_argument("--fresh-parts", type=int, default=2,
+                    help="the --fresh verify (every pick simulated again) on the first this many parts only")
+    args = ap.parse_args(argv)
+    parts = [(ROOT / "parts" / "ping_pong_ball.step", []), (ROOT / "parts" / "emergency_lamp_cap.step",
+                                                            ["--grasp", "internal"])]
+    if CORPUS.is_dir():
+        parts += [(p, []) for p in sorted(CORPUS.iterdir()) if p.suffix.lower() in (".step", ".stp")][:args.corpus]
+    rows, t0, left = [], time.perf_counter(), []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (part, extra) in enumerate(parts):
+            if args.minutes and time.perf_counter() - t0 > 60 * args.minutes:
+                left = [p.stem for p, _ in parts[i:]]
+                break
+            for m in METHODS:
+                row = one(part, extra, m, args.trials, Path(tmp) / f"{part.stem}-{m}", i < args.fresh_parts)
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+            _write(args, rows, left, time.perf_counter() - t0)
+    print(_write(args, rows, left, time.perf_counter() - t0))
     return 0
 
 

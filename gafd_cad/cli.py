@@ -151,7 +151,8 @@ def _verify(argv: list[str]) -> int:
 
     mm, deg = args.pose_error if args.pose_error else (None, 5.0)
     opts = VerifyOptions(trials=args.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=args.min_success,
-                         seed=args.seed, grip_force_n=args.grip_force, workers=args.workers)
+                         seed=args.seed, grip_force_n=args.grip_force, workers=args.workers,
+                         reuse=not args.fresh)
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     v = verify_folder(args.out, opts, args.use_scene, _Bars(show)("verify"))
     if args.json:
@@ -181,6 +182,7 @@ def options_from(args: argparse.Namespace) -> Options:
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
         pose_error=args.pose_error, min_success=args.min_success, require_verified=args.require_verified,
+        fresh=args.fresh,
         grip_force_n=args.grip_force,
     )
 

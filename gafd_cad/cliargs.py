@@ -97,6 +97,9 @@ def _verify_arguments(g, D) -> None:
                    help=f"success rate for the verdict pass (default {D['min_success']:g})")
     g.add_argument("--grip-force", type=_positive_float, metavar="N",
                    help="grip force in the simulation (default: the template's minimum, or the payload check's if more)")
+    g.add_argument("--fresh", action="store_true",
+                   help="simulate every pick again; by default a pick of the same model, settings and pose error "
+                        "run before is taken from the cache folder (MuJoCo runs are deterministic)")
 
 
 def build_verify_parser() -> argparse.ArgumentParser:

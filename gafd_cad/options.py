@@ -70,6 +70,7 @@ class Options:
     trials: int = 50
     pose_error: tuple[float, float] | None = None  # (mm, deg); None: twice --position-error, 5 deg
     min_success: float = 0.95
+    fresh: bool = False  # simulate every pick again instead of reusing kept results
     require_verified: bool = False  # a design that does not pass is one more infeasible attempt
     grip_force_n: float | None = None  # None: the template's minimum, or what the payload check asks if more
 

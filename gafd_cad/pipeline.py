@@ -164,7 +164,8 @@ def verify_options(opts: Options):
 
     mm, deg = opts.pose_error if opts.pose_error else (None, 5.0)
     return VerifyOptions(trials=opts.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=opts.min_success,
-                         seed=opts.seed, grip_force_n=opts.grip_force_n, workers=opts.workers)
+                         seed=opts.seed, grip_force_n=opts.grip_force_n, workers=opts.workers,
+                         reuse=not opts.fresh)
 
 
 def _verify(opts: Options, arr: Arrangement, design: Design, progress):

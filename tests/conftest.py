@@ -40,6 +40,19 @@ def one_line_error(r: subprocess.CompletedProcess, code: int, pattern: str, out:
     return lines[0]
 
 
+@pytest.fixture(scope="session", autouse=True)
+def own_cache(tmp_path_factory):
+    """A cache folder of the test session's own (XDG_CACHE_HOME, inherited by every CLI run): no
+    collision geometry or simulated pick from an earlier session is reused, none is left in ~."""
+    old = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+    yield Path(os.environ["XDG_CACHE_HOME"])
+    if old is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = old
+
+
 @pytest.fixture(scope="session")
 def ball_run(tmp_path_factory):
     """``gafd-cad parts/ping_pong_ball.step`` with the default gripper (the README's main job)."""

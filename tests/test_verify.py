@@ -173,11 +173,23 @@ def verified(ball_run, tmp_path_factory):
     return out
 
 
-def test_verify_subcommand_reuses_the_cached_geometry(verified):
+def test_verify_subcommand_reuses_the_cached_geometry_and_picks(verified):
+    first = {t["index"]: t for t in json.loads((verified / "verification.json").read_text())["trial_results"]}
     r = run_cli("verify", verified, "--trials", "4", "--json")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["trials"] == 4 and all(b["cached"] for b in s["fidelity"]["bodies"]), s["fidelity"]["bodies"]
+    # the first 4 seeded errors are the design run's first 4: every pick and ramp comes from it
+    assert s["simulated"] == 0 and s["reused"] == 5 + 12, s
+    # simulated again, they come out the same: the runs are deterministic, reusing them is sound
+    r = run_cli("verify", verified, "--trials", "4", "--json", "--fresh")
+    assert r.returncode == 0, r.stderr
+    s2 = json.loads(r.stdout)
+    assert s2["simulated"] == 5 + 12 and s2["reused"] == 0, s2
+    again = json.loads((verified / "verification.json").read_text())["trial_results"]
+    assert [(t["outcome"], t["slip_mm"], t["rise_mm"]) for t in again] == \
+        [(first[t["index"]]["outcome"], first[t["index"]]["slip_mm"], first[t["index"]]["rise_mm"]) for t in again]
+    assert s2["margins"] == s["margins"]
     rep = json.loads((verified / "report.json").read_text())
     assert rep["verification"]["trials"] == 4
     assert json.loads((verified / "verification.json").read_text())["trials"] == 4

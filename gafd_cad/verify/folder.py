@@ -22,10 +22,10 @@ from .stage import Verification, VerifyOptions, verify
 from .trial import PickSpec
 
 
-def check_payload(inp: SimInputs, gripper_name: str, payload_kg: float) -> None:
-    if inp.mass_kg > payload_kg:
-        raise PayloadError(f"the part weighs {inp.mass_kg:.3g} kg, more than the {payload_kg:g} kg payload of the "
-                           f"{gripper_name}; choose a larger gripper and design again")
+def check_payload(inp: SimInputs) -> None:
+    if inp.mass_kg > inp.max_payload_kg:
+        raise PayloadError(f"the part weighs {inp.mass_kg:.3g} kg, more than the {inp.max_payload_kg:g} kg payload of "
+                           f"the {inp.gripper_name}; choose a larger gripper and design again")
 
 
 def load_scene(out: Path) -> tuple[Scene, PickSpec, float, SimSettings]:
@@ -59,14 +59,7 @@ def load_scene(out: Path) -> tuple[Scene, PickSpec, float, SimSettings]:
 def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progress=None) -> Verification:
     out = Path(out)
     inp = from_folder(out)
-    doc = _read(out / "report.json")
-    g = doc.get("gripper", {})
-    from ..arrange.gripper import load_gripper
-    from ..arrange.yamlio import read_yaml
-
-    params = read_yaml(out / "params.yaml", "finger parameters")
-    gripper = load_gripper(params["gripper"]["file"])
-    check_payload(inp, g.get("name", gripper.name), gripper.max_payload_kg)
+    check_payload(inp)
     scene = load_scene(out) if use_scene else None
     if scene is not None:
         opts = replace(opts, settings=scene[3], grip_force_n=scene[2])
@@ -84,9 +77,7 @@ def write_into(out: Path, v: Verification, spec: PickSpec, force: float) -> None
         raise OutputError(f"cannot write into {out} ({e.strerror}); check its permissions") from None
     try:
         outputs.write(tmp, v, spec, force)
-        rep = _read(out / "report.json")
-        rep["verification"] = v.summary
-        (tmp / "report.json").write_text(json.dumps(rep, indent=2, default=outputs._json) + "\n")
+        outputs.write_report_section(tmp / "report.json", _read(out / "report.json"), v)
         if (out / "report.html").is_file():
             page = (out / "report.html").read_text()
             (tmp / "report.html").write_text(outputs.put_section(page, outputs.section(v)))

@@ -52,6 +52,8 @@ class SimInputs:
     payload_force_n: float = 0.0  # what the payload check asks for
     position_error_mm: float = 1.0  # --position-error of the design (the lead-in chamfers)
     torque_length_mm: float = 1.0  # L of the grasp model: torques as multiples use it
+    gripper_name: str = ""
+    max_payload_kg: float = float("inf")  # the gripper's rated payload
 
     def jaw_range(self, jaw: int) -> tuple[float, float]:
         """The slide joint's range (mm): 0 at the grasp pose, positive towards the open end."""
@@ -97,7 +99,7 @@ def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
         torsion_lever_mm=arr.contact.torsion_lever_mm, grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if design.grasp.type == GraspType.INTERNAL else g.grip_force_max_n,
         payload_force_n=pl.required_force_n if pl else 0.0, position_error_mm=design.options.position_error_mm,
-        torque_length_mm=arr.contact.torque_length_mm)
+        torque_length_mm=arr.contact.torque_length_mm, gripper_name=g.name, max_payload_kg=g.max_payload_kg)
 
 
 def from_folder(out: Path) -> SimInputs:
@@ -159,4 +161,5 @@ def from_folder(out: Path) -> SimInputs:
         mu=float(c["mu"]), torsion_lever_mm=float(c["torsion_lever_mm"]), grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if gtype == GraspType.INTERNAL else g.grip_force_max_n,
         payload_force_n=float(pl.get("required_force_n", 0.0)),
-        position_error_mm=float(doc["options"]["position_error_mm"]), torque_length_mm=float(c["torque_length_mm"]))
+        position_error_mm=float(doc["options"]["position_error_mm"]), torque_length_mm=float(c["torque_length_mm"]),
+        gripper_name=g.name, max_payload_kg=g.max_payload_kg)

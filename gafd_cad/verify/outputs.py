@@ -35,6 +35,11 @@ def write(folder: Path, v, spec, force_n: float) -> None:
         (sim / "frame.png").write_bytes(v.frame_png)
 
 
+def write_report_section(path: Path, report: dict, v) -> None:
+    """report.json (``report``, as read) with its verification section, written to ``path``."""
+    Path(path).write_text(json.dumps({**report, "verification": v.summary}, indent=2, default=_json) + "\n")
+
+
 def _json(o):
     if isinstance(o, (np.floating, np.integer)):
         return o.item()
@@ -61,6 +66,8 @@ def lines(s: dict) -> list[str]:
             extra.append(f"weakest pull {min(finite):.1f} x the weight")
     if s["verdict"] == "inconclusive":
         extra.append(s.get("inconclusive_reason", ""))
+    if s.get("reused"):
+        extra.append(f"{s['reused']} of the runs taken from an earlier verify of the same model (--fresh runs all)")
     out.append("          " + "; ".join(e for e in extra if e))
     return out
 

@@ -351,16 +351,26 @@ def cache_dir() -> Path:
 
 
 def _key(kind: str, solid, extra, *params) -> str:
-    from ..occ import mesh
-
-    V, F = mesh.shape_mesh(solid, 0.05)
     h = hashlib.sha256()
     h.update(kind.encode())
-    h.update(np.round(V, 5).tobytes())
-    h.update(np.asarray(F, np.int64).tobytes())
+    h.update(signature(solid).encode())
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
     h.update(json.dumps([list(params), FORMAT, __version__]).encode())
     return h.hexdigest()[:32]
+
+
+def signature(solid) -> str:
+    """The solid's geometry in figures that do not depend on its tessellation or on the file it
+    came from (a finger read back from its STEP file gives the design run's): volume, centre of
+    mass, inertia, area, bounding box and every face's area, to 7 significant digits."""
+    from ..occ import topo
+
+    vol, com = topo.volume_props(solid)
+    inertia = np.asarray(topo.inertia(solid), float)
+    sizes = [vol, topo.area(solid), *sorted(topo.area(f) for f in topo.subshapes(solid, "face"))]
+    lengths = np.round(np.concatenate([com, np.ravel(topo.bbox(solid))]), 4) + 0.0  # mm; + 0.0: no -0
+    shape = np.round(np.ravel(inertia) / max(np.trace(inertia), 1e-30), 7) + 0.0
+    return " ".join([f"{x:.7g}" for x in sizes] + [f"{x:g}" for x in [*lengths, *shape]])
 
 
 def _load(key: str) -> Body | None:

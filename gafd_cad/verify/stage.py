@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from ..options import resolve_workers
-from . import pieces
+from . import memo, pieces
 from .inputs import SimInputs
 from .scene import SimSettings, build
 from .trial import Pick, PickSpec, PoseError, TrialResult
@@ -46,6 +46,7 @@ class VerifyOptions:
     refine_trials: int = 10  # trials rerun with a twice finer geometry
     margins: bool = True
     workers: int = 0
+    reuse: bool = True  # results of the same model, pick and pose error kept from an earlier verify (memo)
     settings: SimSettings = field(default_factory=SimSettings)
 
 
@@ -157,22 +158,11 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
                     u = np.zeros(3)
                     u[axis] = sign
                     ramps.append((tuple(u), torque, cap))
-    total = len(errors) + len(ramps)
-    done = 0
     t1 = time.perf_counter()
-    with _pool(sc, spec, opts.settings, force, workers) as pool:
-        results = []
-        for r in pool.map(_trial, list(enumerate(errors))):
-            results.append(r)
-            done += 1
-            if progress:
-                progress(done, total)
-        breaks = []
-        for b in pool.map(_ramp, ramps):
-            breaks.append(b)
-            done += 1
-            if progress:
-                progress(done, total)
+    store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
+    results, breaks, ran = _simulate(sc, spec, opts.settings, force, workers, list(enumerate(errors)), ramps, store,
+                                     progress)
+    store.save()
     t_trials = time.perf_counter() - t1
     nominal, runs = results[0], results[1:]
     k = sum(r.outcome == "success" for r in runs)
@@ -212,11 +202,44 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "failures": {kind: sum(r.outcome == kind for r in runs) for kind in FAILURES},
         "margins": margins, "fidelity": fidelity, "verdict": verdict, "inconclusive_reason": "; ".join(why),
         "seconds": {"geometry": round(t_geom, 3), "trials": round(t_trials, 3),
-                    "per_trial": round(t_trials / max(total, 1) * workers, 3),
+                    "per_trial": round(t_trials / max(ran, 1) * workers, 3) if ran else None,
                     "total": round(time.perf_counter() - t0, 3)},
-        "workers": workers,
+        "workers": workers, "simulated": ran, "reused": len(results) + len(breaks) - ran,
     }
     return Verification(summary, tuple(results), sc, frame, spec)
+
+
+def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=None):
+    """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
+    run on a process pool otherwise; and how many were run."""
+    results = [store.trial(j) if store.k else None for j in trials]
+    breaks = [store.ramp(j) if store.k else None for j in ramps]
+    todo_t = [j for j, r in zip(trials, results) if r is None]
+    todo_r = [j for j, b in zip(ramps, breaks) if b is None]
+    total = len(trials) + len(ramps)
+    done = total - len(todo_t) - len(todo_r)
+    if progress and done:
+        progress(done, total)
+    if todo_t or todo_r:
+        with _pool(sc, spec, settings, force, max(1, min(workers, len(todo_t) + len(todo_r)))) as pool:
+            got = {}
+            for j, r in zip(todo_t, pool.map(_trial, todo_t)):
+                got[j[0]] = r
+                store.put_trial(j, r)
+                done += 1
+                if progress:
+                    progress(done, total)
+            results = [r if r is not None else got[j[0]] for j, r in zip(trials, results)]
+            gotr = []
+            for j, b in zip(todo_r, pool.map(_ramp, todo_r)):
+                gotr.append(b)
+                store.put_ramp(j, b)
+                done += 1
+                if progress:
+                    progress(done, total)
+            it = iter(gotr)
+            breaks = [b if b is not None else next(it) for b in breaks]
+    return results, breaks, len(todo_t) + len(todo_r)
 
 
 def _refine(inp, opts, force, spec, errors, results, workers) -> dict:
@@ -225,8 +248,9 @@ def _refine(inp, opts, force, spec, errors, results, workers) -> dict:
                              (_error_mm(opts, inp), opts.pose_error_deg))
     sc = build(inp, part, fingers, opts.settings, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
-    with _pool(sc, spec, opts.settings, force, workers) as pool:
-        fine = list(pool.map(_trial, jobs))
+    store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
+    fine, _, _ = _simulate(sc, spec, opts.settings, force, workers, jobs, [], store)
+    store.save()
     base = [r.outcome == "success" for r in results[1:1 + len(fine)]]
     finer = [r.outcome == "success" for r in fine]
     n = max(len(fine), 1)
