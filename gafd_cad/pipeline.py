@@ -272,6 +272,8 @@ def check_options(opts: Options) -> None:
         value = getattr(opts, name)
         if value not in set(kind):
             raise UsageError(f"--{name} must be {', '.join(kind)}, got {value!r}")
+    if opts.require_verified and not opts.verify:
+        raise UsageError("--require-verified needs the verification that --no-verify skips; drop one of them")
     if opts.trials < 0:
         raise UsageError(f"--trials must be 0 or more, got {opts.trials}")
     if not 0.0 <= opts.min_success <= 1.0:

@@ -238,3 +238,24 @@ def test_require_verified_moves_on_and_says_why(tmp_path):
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--require-verified", "--grip-force", "0.001",
                 "--trials", "2", "--max-attempts", "2", "--no-html")
     one_line_error(r, 11, r"pass the verification; 2 were clash-free but failed it", out)
+
+
+def test_verify_a_folder_whose_files_do_not_fit(verified, tmp_path):
+    """params.yaml without its layout (a hand edit gone wrong): one line, exit 5, nothing written."""
+    out = tmp_path / "damaged"
+    shutil.copytree(verified, out)
+    params = yaml.safe_load((out / "params.yaml").read_text())
+    del params["layout"]
+    (out / "params.yaml").write_text(yaml.safe_dump(params))
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    r = run_cli("verify", out)
+    assert r.returncode == 5, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "do not fit together" in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_require_verified_without_verification_is_refused(tmp_path):
+    out = tmp_path / "o"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--require-verified", "--no-verify")
+    one_line_error(r, 2, r"--require-verified needs the verification that --no-verify skips", out)

@@ -69,23 +69,44 @@ def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progr
 
 
 def write_into(out: Path, v: Verification, spec: PickSpec, force: float) -> None:
-    """verification.json, sim/, report.json's section and report.html's, all or nothing."""
+    """verification.json, sim/, report.json's section and report.html's, all or nothing: written
+    into a temporary folder inside ``out``, then moved in place, the old files kept aside until
+    every new one is in and put back if a move fails; report.json last."""
     out = Path(out)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=".verify-", dir=out))
     except OSError as e:
         raise OutputError(f"cannot write into {out} ({e.strerror}); check its permissions") from None
+    aside = tmp / ".old"
+    moved: list[str] = []
+    asided: list[str] = []
     try:
         outputs.write(tmp, v, spec, force)
         outputs.write_report_section(tmp / "report.json", _read(out / "report.json"), v)
         if (out / "report.html").is_file():
             page = (out / "report.html").read_text()
             (tmp / "report.html").write_text(outputs.put_section(page, outputs.section(v)))
-        old_sim = out / "sim"
-        if old_sim.exists():
-            shutil.rmtree(old_sim)
-        for p in tmp.iterdir():
-            p.replace(out / p.name)
+        aside.mkdir()
+        names = sorted((p.name for p in tmp.iterdir() if p.name != ".old"), key=lambda n: n == "report.json")
+        for n in names:
+            if (out / n).exists():
+                (out / n).replace(aside / n)
+                asided.append(n)
+            (tmp / n).replace(out / n)
+            moved.append(n)
+    except OSError as e:
+        for n in reversed(moved):  # take the new files out, put the old ones back
+            try:
+                shutil.rmtree(out / n) if (out / n).is_dir() else (out / n).unlink(missing_ok=True)
+            except OSError:
+                pass
+        for n in asided:
+            try:
+                (aside / n).replace(out / n)
+            except OSError:
+                pass
+        raise OutputError(f"cannot write the verification into {out} ({e.strerror}); check its permissions and "
+                          f"free space, then run gafd-cad verify {out} again") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -105,11 +105,7 @@ def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
 def from_folder(out: Path) -> SimInputs:
     """The record of a finished output folder: its params.yaml, report.json, finger STEP files
     and the part file params.yaml names.  Raises InputError/ConfigError naming what is missing."""
-    from ..arrange.gripper import load_gripper
-    from ..arrange.load import load_part
-    from ..arrange.materials import load_materials
     from ..arrange.yamlio import read_yaml
-    from ..occ import step, topo, transform
 
     out = Path(out)
     if not out.is_dir():
@@ -121,17 +117,30 @@ def from_folder(out: Path) -> SimInputs:
                          f"first, or give the folder it wrote")
     doc = read_yaml(out / "params.yaml", "finger parameters")
     try:
-        rep = json.loads((out / "report.json").read_text())
-        clash = json.loads((out / "clash_report.json").read_text())
-        fingers_p = [FingerParams.from_dict(f) for f in doc["fingers"]]
-        R, origin = np.array(doc["pose"]["rotation_C_to_W"], float), np.array(doc["pose"]["origin_W_mm"], float)
-        lay = doc["layout"]
-        part_file, solid_index = Path(doc["part"]["file"]), int(doc["part"].get("solid", 1))
-        finger_material = str(doc["finger_material"])
-        c, pl = rep["contact"], rep.get("payload") or {}
-    except (KeyError, TypeError, ValueError) as e:
+        return _from_files(out, doc)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as e:
         raise ConfigError(f"{out}: the design's files do not fit together ({e.__class__.__name__}: {e}); "
                           f"design the part again") from None
+    except OSError as e:
+        raise InputError(f"{out}: {e.filename or 'a design file'} cannot be read ({e.strerror}); check its "
+                         f"permissions") from None
+
+
+def _from_files(out: Path, doc: dict) -> SimInputs:
+    from ..arrange.gripper import load_gripper
+    from ..arrange.load import load_part
+    from ..arrange.materials import load_materials
+    from ..errors import GafdError
+    from ..occ import step, topo, transform
+
+    rep = json.loads((out / "report.json").read_text())
+    clash = json.loads((out / "clash_report.json").read_text())
+    fingers_p = [FingerParams.from_dict(f) for f in doc["fingers"]]
+    R, origin = np.array(doc["pose"]["rotation_C_to_W"], float), np.array(doc["pose"]["origin_W_mm"], float)
+    lay = doc["layout"]
+    part_file, solid_index = Path(doc["part"]["file"]), int(doc["part"].get("solid", 1))
+    finger_material = str(doc["finger_material"])
+    c, pl = rep["contact"], rep.get("payload") or {}
     g = load_gripper(doc["gripper"]["file"])
     mats = load_materials()
     part = load_part(part_file, solid=solid_index)
@@ -142,7 +151,11 @@ def from_folder(out: Path) -> SimInputs:
     density = mats.get(finger_material, "finger").density_g_cm3
     fingers = []
     for f in fingers_p:
-        solids = topo.subshapes(step.read_step(out / f"{f.name}.step").shape, "solid")
+        try:
+            solids = topo.subshapes(step.read_step(out / f"{f.name}.step").shape, "solid")
+        except GafdError as e:
+            raise ConfigError(f"{out / f.name}.step cannot be read as a finger ({e}); rebuild it with gafd-cad "
+                              f"rebuild params.yaml") from None
         if len(solids) != 1:
             raise InputError(f"{out / f.name}.step holds {len(solids)} solids, not one finger; rebuild it "
                              f"with gafd-cad rebuild params.yaml")

@@ -62,6 +62,14 @@ def _plain(o):
     return str(o)
 
 
+def _read(k: str) -> dict:
+    try:
+        items = json.loads((folder() / f"{k}.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return items if isinstance(items, dict) else {}
+
+
 class Store:
     """The results stored under one key: trials (index, pose error) and ramps (direction, torque, cap)."""
 
@@ -71,10 +79,7 @@ class Store:
         self.dirty = False
         if k is None:
             return
-        try:
-            self.items = json.loads((folder() / f"{k}.json").read_text())
-        except (OSError, ValueError):
-            self.items = {}
+        self.items = _read(k)
 
     def trial(self, job) -> TrialResult | None:
         d = self.items.get(_job("trial", job))
@@ -84,7 +89,7 @@ class Store:
             d = dict(d)
             err = PoseError(d.pop("dx_mm"), d.pop("dy_mm"), d.pop("yaw_deg"))
             return TrialResult(error=err, **d)
-        except (KeyError, TypeError):
+        except (KeyError, TypeError, AttributeError, ValueError):
             return None
 
     def put_trial(self, job, r: TrialResult) -> None:
@@ -106,7 +111,7 @@ class Store:
         try:
             d.mkdir(parents=True, exist_ok=True)
             tmp = d / f".{self.k}.{os.getpid()}.json"
-            tmp.write_text(json.dumps(self.items))
+            tmp.write_text(json.dumps({**_read(self.k), **self.items}))  # what another verify kept meanwhile too
             os.replace(tmp, d / f"{self.k}.json")
         except OSError as e:  # a read-only home: nothing kept, the next verify runs again
             log.info("simulation results not kept (%s)", e)

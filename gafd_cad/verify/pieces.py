@@ -355,8 +355,18 @@ def _key(kind: str, solid, extra, *params) -> str:
     h.update(kind.encode())
     h.update(signature(solid).encode())
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
-    h.update(json.dumps([list(params), FORMAT, __version__]).encode())
+    h.update(json.dumps([list(params), FORMAT, __version__, _ocp_version()]).encode())
+    h.update(Path(__file__).read_bytes())  # this code: a change to it builds the pieces again
     return h.hexdigest()[:32]
+
+
+def _ocp_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("cadquery-ocp")
+    except Exception:  # noqa: BLE001 - an unknown version still keys on the rest
+        return "?"
 
 
 def signature(solid) -> str:

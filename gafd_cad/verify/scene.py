@@ -17,7 +17,7 @@ import io
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from .inputs import SimInputs
 from .pieces import Body, HField
@@ -75,6 +75,18 @@ def _c2w(p_mm: np.ndarray) -> np.ndarray:
 
 def _fmt(v) -> str:
     return " ".join(f"{x:.9g}" for x in np.ravel(v))
+
+
+#: MuJoCo refuses a mesh of less volume ("mesh volume is too small"); such a sliver holds nothing
+MIN_PIECE_MM3 = 1e-3
+
+
+def _solid_piece(P_mm: np.ndarray) -> bool:
+    """A convex piece MuJoCo can take: a hull of some volume (not flat, not a sliver)."""
+    try:
+        return len(P_mm) >= 4 and ConvexHull(P_mm).volume >= MIN_PIECE_MM3
+    except QhullError:
+        return False
 
 
 def _stl(vertices_m: np.ndarray) -> bytes:
@@ -142,12 +154,13 @@ def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_
 
     def convex(body: Body, cls: str) -> list[str]:
         out = []
-        for i, P in enumerate(body.pieces):
+        kept = [P for P in body.pieces if _solid_piece(P)]
+        for i, P in enumerate(kept):
             name = f"{body.name}_{i:03d}"
             assets[f"meshes/{name}.stl"] = _stl(_c2w(P))
             mesh_xml.append(f'<mesh name="{name}" file="meshes/{name}.stl"/>')
             out.append(f'<geom name="{name}" class="{cls}" type="mesh" mesh="{name}"/>')
-        geoms.setdefault(body.name, []).extend(f"{body.name}_{i:03d}" for i in range(len(body.pieces)))
+        geoms.setdefault(body.name, []).extend(f"{body.name}_{i:03d}" for i in range(len(kept)))
         for j, h in enumerate(body.hfields):
             if s.tips_as == "hfield":
                 out.append(_hfield(body.name, j, h, hfield_xml, cls))

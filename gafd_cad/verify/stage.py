@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from ..errors import GeometryError
 from ..options import resolve_workers
 from . import memo, pieces
 from .inputs import SimInputs
@@ -145,6 +146,11 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         bodies = [part] + fingers
     else:
         sc, bodies = scene, []
+    try:
+        sc.model()  # compiled once here: an error is one line, not a worker's traceback
+    except ValueError as e:
+        raise GeometryError(f"MuJoCo cannot compile the scene of this design ({str(e).strip().splitlines()[0]}); "
+                            f"run with --no-verify, and report the part") from None
     t_geom = time.perf_counter() - t0
     errors = _errors(opts, inp)
     workers = max(1, min(resolve_workers(opts.workers), len(errors)))

@@ -302,9 +302,7 @@ class Pick:
             outcome = "not_lifted"
         elif dropped or rise < RISE_FRACTION * self.s.lift_m / MM:  # gripped, then lost on the way up
             outcome = "dropped"
-        elif worst[0] > SLIP_MM or worst[1] > SLIP_DEG:
-            outcome = "dropped"
-        elif worst[0] > SLIP_MM or worst[1] > SLIP_DEG:
+        elif worst[0] > SLIP_MM or worst[1] > SLIP_DEG:  # held, but moved in the hand
             outcome = "slipped"
         else:
             outcome = "success"
