@@ -57,6 +57,18 @@ def test_grip_force_stays_at_its_setting_through_the_hold_and_shake():
     assert r.rise_mm > 95.0 and r.slip_mm < 2.0
 
 
+def test_the_shake_sorts_grips_by_hand_physics():
+    """Pads at the centre of mass, shaken 2 g peak along the vertical: friction 2 mu F must carry
+    up to 3 m g.  Above 3 x m g / (2 mu) the part holds; at 2.3 x it slides in the hand in the
+    shake's peaks but stays (slipped); at 1.5 x it slides out of the hand (dropped)."""
+    inp = box_grasp(mu=0.5)
+    thr = inp.weight_n / (2 * inp.mu)
+    got = {k: _pick(inp, k * thr).run(0, trial.PoseError(0.0, 0.0, 0.0)) for k in (3.2, 2.3, 1.5)}
+    assert got[3.2].outcome == "success" and got[3.2].slip_mm < 1.0, got[3.2]
+    assert got[2.3].outcome == "slipped" and 2.0 < got[2.3].slip_mm < 20.0, got[2.3]
+    assert got[1.5].outcome == "dropped", got[1.5]
+
+
 def test_too_little_grip_drops_the_part():
     inp = box_grasp()
     force = 0.5 * inp.weight_n / (2 * inp.mu)
