@@ -32,20 +32,21 @@ METHODS = ("gafd", "envelope", "pads")
 TIMEOUT_S = 900
 
 
-def _run(cmd: list[str], cache: Path) -> tuple[subprocess.CompletedProcess, float]:
+def _run(cmd: list[str], cache: Path, timeout: float = TIMEOUT_S) -> tuple[subprocess.CompletedProcess, float]:
     t0 = time.perf_counter()
     env = {**os.environ, "XDG_CACHE_HOME": str(cache)}  # a cold cache for the first verify of each design
     try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
-        r = subprocess.CompletedProcess(cmd, 10, "", "timeout")
+        r = subprocess.CompletedProcess(cmd, 10, "", f"timeout: more than {timeout:g} s for the design and its verification")
     return r, time.perf_counter() - t0
 
 
-def one(part: Path, extra: list[str], method: str, trials: int, out: Path, fresh: bool = True) -> dict:
+def one(part: Path, extra: list[str], method: str, trials: int, out: Path, fresh: bool = True,
+        timeout: float = TIMEOUT_S) -> dict:
     cmd = [sys.executable, "-m", "gafd_cad", str(part), *extra, "--method", method, "--trials", str(trials),
            "--no-html", "-q", "-o", str(out), "--force"]
-    r, secs = _run(cmd, out.parent / f"{out.name}-cache")
+    r, secs = _run(cmd, out.parent / f"{out.name}-cache", timeout)
     row = {"part": part.stem, "method": method, "exit": r.returncode, "run_s": round(secs, 1)}
     if r.returncode != 0:
         row["verdict"] = "no design"
@@ -82,10 +83,11 @@ def _write(args, rows: list[dict], left: list[str], secs: float) -> str:
         w = csv.DictWriter(fh, keys)
         w.writeheader()
         w.writerows(rows)
-    cols = ["part", "method", "verdict", "success", "bound", "failures", "weakest_pull_weights", "geometry_s",
+    cols = ["part", "method", "verdict", "reason", "success", "bound", "failures", "weakest_pull_weights", "geometry_s",
             "per_trial_s", "verify_s", "second_over_first", "fresh_over_first", "fresh_same_rate"]
     lines = [f"`python bench/verify_methods.py --trials {args.trials} --corpus {args.corpus} "
-             f"--fresh-parts {args.fresh_parts}" + (f" --minutes {args.minutes:g}" if args.minutes else "")
+             f"--fresh-parts {args.fresh_parts} --timeout {args.timeout:g}"
+             + (f" --minutes {args.minutes:g}" if args.minutes else "")
              + f"` ({secs / 60:.0f} min)", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
@@ -103,6 +105,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--minutes", type=float, default=0.0,
                     help="start no new part after this many minutes (0: no limit); the table names the parts left out")
+    ap.add_argument("--timeout", type=float, default=TIMEOUT_S, help="seconds for one design run with its verification")
     ap.add_argument("--fresh-parts", type=int, default=2,
                     help="the --fresh verify (every pick simulated again) on the first this many parts only")
     args = ap.parse_args(argv)
@@ -117,7 +120,8 @@ def main(argv=None) -> int:
                 left = [p.stem for p, _ in parts[i:]]
                 break
             for m in METHODS:
-                row = one(part, extra, m, args.trials, Path(tmp) / f"{part.stem}-{m}", i < args.fresh_parts)
+                row = one(part, extra, m, args.trials, Path(tmp) / f"{part.stem}-{m}", i < args.fresh_parts,
+                          args.timeout)
                 rows.append(row)
                 print(json.dumps(row), flush=True)
             _write(args, rows, left, time.perf_counter() - t0)
