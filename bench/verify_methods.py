@@ -49,7 +49,7 @@ def one(part: Path, extra: list[str], method: str, trials: int, out: Path, fresh
     r, secs = _run(cmd, out.parent / f"{out.name}-cache", timeout)
     row = {"part": part.stem, "method": method, "exit": r.returncode, "run_s": round(secs, 1)}
     if r.returncode != 0:
-        row["verdict"] = "no design"
+        row["verdict"] = "timeout" if r.returncode == 10 else "no design"
         row["reason"] = (r.stderr.strip().splitlines() or [""])[-1][:120]
         return row
     v = json.loads((out / "report.json").read_text())["verification"]
