@@ -31,6 +31,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from .. import __version__
 from ..meshquery import MeshQuery
+from .fingerprint import ocp_version, signature
 
 log = logging.getLogger(__name__)
 
@@ -353,34 +354,11 @@ def cache_dir() -> Path:
 def _key(kind: str, solid, extra, *params) -> str:
     h = hashlib.sha256()
     h.update(kind.encode())
-    h.update(signature(solid).encode())
+    h.update(signature(solid).encode())  # the geometry, not its tessellation
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
-    h.update(json.dumps([list(params), FORMAT, __version__, _ocp_version()]).encode())
+    h.update(json.dumps([list(params), FORMAT, __version__, ocp_version()]).encode())
     h.update(Path(__file__).read_bytes())  # this code: a change to it builds the pieces again
     return h.hexdigest()[:32]
-
-
-def _ocp_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("cadquery-ocp")
-    except Exception:  # noqa: BLE001 - an unknown version still keys on the rest
-        return "?"
-
-
-def signature(solid) -> str:
-    """The solid's geometry in figures that do not depend on its tessellation or on the file it
-    came from (a finger read back from its STEP file gives the design run's): volume, centre of
-    mass, inertia, area, bounding box and every face's area, to 7 significant digits."""
-    from ..occ import topo
-
-    vol, com = topo.volume_props(solid)
-    inertia = np.asarray(topo.inertia(solid), float)
-    sizes = [vol, topo.area(solid), *sorted(topo.area(f) for f in topo.subshapes(solid, "face"))]
-    lengths = np.round(np.concatenate([com, np.ravel(topo.bbox(solid))]), 4) + 0.0  # mm; + 0.0: no -0
-    shape = np.round(np.ravel(inertia) / max(np.trace(inertia), 1e-30), 7) + 0.0
-    return " ".join([f"{x:.7g}" for x in sizes] + [f"{x:g}" for x in [*lengths, *shape]])
 
 
 def _load(key: str) -> Body | None:
