@@ -36,7 +36,7 @@ def _run(cmd: list[str], cache: Path, timeout: float = TIMEOUT_S) -> tuple[subpr
     t0 = time.perf_counter()
     env = {**os.environ, "XDG_CACHE_HOME": str(cache)}  # a cold cache for the first verify of each design
     try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env, start_new_session=True)
     except subprocess.TimeoutExpired:
         r = subprocess.CompletedProcess(cmd, 10, "", f"timeout: more than {timeout:g} s for the design and its verification")
     return r, time.perf_counter() - t0
@@ -86,7 +86,7 @@ def _write(args, rows: list[dict], left: list[str], secs: float) -> str:
     cols = ["part", "method", "verdict", "reason", "success", "bound", "failures", "weakest_pull_weights", "geometry_s",
             "per_trial_s", "verify_s", "second_over_first", "fresh_over_first", "fresh_same_rate"]
     lines = [f"`python bench/verify_methods.py --trials {args.trials} --corpus {args.corpus} "
-             f"--fresh-parts {args.fresh_parts} --timeout {args.timeout:g}"
+             f"--fresh-parts {args.fresh_parts} --timeout {args.timeout:g}" + (" --skip-shipped" if args.skip_shipped else "")
              + (f" --minutes {args.minutes:g}" if args.minutes else "")
              + f"` ({secs / 60:.0f} min)", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -102,6 +102,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--corpus", type=int, default=100, help="at most this many corpus parts (in name order)")
+    ap.add_argument("--skip-shipped", action="store_true", help="the corpus parts only, not the ball and the lamp cap")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--minutes", type=float, default=0.0,
                     help="start no new part after this many minutes (0: no limit); the table names the parts left out")
@@ -111,6 +112,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     parts = [(ROOT / "parts" / "ping_pong_ball.step", []), (ROOT / "parts" / "emergency_lamp_cap.step",
                                                             ["--grasp", "internal"])]
+    if args.skip_shipped:
+        parts = []
     if CORPUS.is_dir():
         parts += [(p, []) for p in sorted(CORPUS.iterdir()) if p.suffix.lower() in (".step", ".stp")][:args.corpus]
     rows, t0, left = [], time.perf_counter(), []

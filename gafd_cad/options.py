@@ -95,3 +95,18 @@ DEFAULTS: dict = {**_defaults(Options), **_defaults(DesignOptions)}
 def resolve_workers(workers: int) -> int:
     """Processes for the grasp kernel: ``workers`` when positive, every core for 0."""
     return int(workers) if workers > 0 else (os.cpu_count() or 1)
+
+
+def die_with_parent() -> None:
+    """Linux: the kernel kills this process when its parent dies (PR_SET_PDEATHSIG), so a worker
+    of a run that is killed (a timeout, the OOM killer, kill -9) does not go on burning a core."""
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))
+        except (OSError, AttributeError):
+            pass

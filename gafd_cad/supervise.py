@@ -22,6 +22,7 @@ import threading
 import time
 
 from .errors import ExitCode, TimeoutExpired
+from .options import die_with_parent
 from .output import outdir
 
 GRACE_S = 5.0
@@ -106,17 +107,6 @@ class Deadline:
         return False
 
 
-def _die_with_parent() -> None:
-    """Linux: the kernel kills this process if its parent dies (PR_SET_PDEATHSIG)."""
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))
-        except (OSError, AttributeError):
-            pass
-
-
 def can_supervise() -> bool:
     return hasattr(os, "fork") and threading.current_thread() is threading.main_thread()
 
@@ -139,7 +129,7 @@ def supervise(seconds: float, work, guard) -> int:
         try:
             os.close(read_fd)
             os.setpgid(0, 0)
-            _die_with_parent()
+            die_with_parent()
             outdir.ANNOUNCE_FD = write_fd
             code = guard(work)
         finally:

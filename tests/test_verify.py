@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -271,3 +272,54 @@ def test_require_verified_without_verification_is_refused(tmp_path):
     out = tmp_path / "o"
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--require-verified", "--no-verify")
     one_line_error(r, 2, r"--require-verified needs the verification that --no-verify skips", out)
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out |= {int(c) for c in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] not in "ZX"
+    except (OSError, IndexError):
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_a_killed_run_leaves_no_worker(tmp_path):
+    """kill -9 of a run (the OOM killer, a CI timeout) while its verification's process pool
+    works: the workers go with it, none goes on burning a core."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "-o",
+                          str(tmp_path / "o"), "--trials", "40", "--no-html", "-q"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline, first, kids = time.monotonic() + 300, set(), set()
+        while time.monotonic() < deadline and p.poll() is None:  # the kernel's pool, then the verification's
+            now = _children(p.pid)
+            first = first or now
+            if now and not now & first:
+                kids = now
+                break
+            time.sleep(0.2)
+        time.sleep(2.0)  # the simulation workers at work
+        assert kids, "the run started no worker processes"
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=30)
+        end = time.monotonic() + 10
+        while time.monotonic() < end and any(_alive(k) for k in kids):
+            time.sleep(0.1)
+        assert not any(_alive(k) for k in kids), [k for k in kids if _alive(k)]
+    finally:
+        if p.poll() is None:
+            p.kill()

@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from ..kinds import GraspChoice
+from ..options import die_with_parent
 from . import quality, sets
 from .bounds import ray_refine, upper_bounds
 from .closure import hard_triple_fc, soft_pair_fc
@@ -22,6 +23,7 @@ _STATE: dict = {}
 
 def _init_worker(state: dict) -> None:
     global _STATE
+    die_with_parent()
     _STATE = state
 
 

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from ..errors import GeometryError
-from ..options import resolve_workers
+from ..options import die_with_parent, resolve_workers
 from . import memo, pieces
 from .inputs import SimInputs
 from .scene import SimSettings, build
@@ -102,6 +102,7 @@ _WORK: dict = {}
 def _init(xml: str, assets: dict, spec: PickSpec, settings: SimSettings, force: float) -> None:
     import mujoco
 
+    die_with_parent()
     _WORK["pick"] = Pick(mujoco.MjModel.from_xml_string(xml, assets), spec, settings, force)
 
 
