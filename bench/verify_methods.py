@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-CORPUS = ROOT.parent / "shared" / "corpus"
+CORPUS = Path(os.environ.get("GAFD_CORPUS", ROOT.parent / "shared" / "corpus"))
 METHODS = ("gafd", "envelope", "pads")
 TIMEOUT_S = 900
 
@@ -114,7 +114,9 @@ def main(argv=None) -> int:
                                                             ["--grasp", "internal"])]
     if args.skip_shipped:
         parts = []
-    if CORPUS.is_dir():
+    if not CORPUS.is_dir():
+        print(f"no corpus at {CORPUS} (set GAFD_CORPUS): the shipped parts only", file=sys.stderr)
+    else:
         parts += [(p, []) for p in sorted(CORPUS.iterdir()) if p.suffix.lower() in (".step", ".stp")][:args.corpus]
     rows, t0, left = [], time.perf_counter(), []
     with tempfile.TemporaryDirectory() as tmp:
