@@ -87,6 +87,7 @@ def _write(args, rows: list[dict], left: list[str], secs: float) -> str:
             "per_trial_s", "verify_s", "second_over_first", "fresh_over_first", "fresh_same_rate"]
     lines = [f"`python bench/verify_methods.py --trials {args.trials} --corpus {args.corpus} "
              f"--fresh-parts {args.fresh_parts} --timeout {args.timeout:g}" + (" --skip-shipped" if args.skip_shipped else "")
+             + (f" --methods {args.methods}" if args.methods != ",".join(METHODS) else "")
              + (f" --minutes {args.minutes:g}" if args.minutes else "")
              + f"` ({secs / 60:.0f} min)", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -102,6 +103,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--corpus", type=int, default=100, help="at most this many corpus parts (in name order)")
+    ap.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated, of {', '.join(METHODS)}")
     ap.add_argument("--skip-shipped", action="store_true", help="the corpus parts only, not the ball and the lamp cap")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--minutes", type=float, default=0.0,
@@ -124,7 +126,7 @@ def main(argv=None) -> int:
             if args.minutes and time.perf_counter() - t0 > 60 * args.minutes:
                 left = [p.stem for p, _ in parts[i:]]
                 break
-            for m in METHODS:
+            for m in args.methods.split(","):
                 row = one(part, extra, m, args.trials, Path(tmp) / f"{part.stem}-{m}", i < args.fresh_parts,
                           args.timeout)
                 rows.append(row)
