@@ -284,6 +284,23 @@ def _children(pid: int) -> set[int]:
     return out
 
 
+def _workers(pid: int) -> set[int]:
+    """The children forked from ``pid`` (pool workers share its command line; multiprocessing's
+    resource tracker, say, does not)."""
+    try:
+        me = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return set()
+    out = set()
+    for k in _children(pid):
+        try:
+            if Path(f"/proc/{k}/cmdline").read_bytes() == me:
+                out.add(k)
+        except OSError:
+            pass
+    return out
+
+
 def _alive(pid: int) -> bool:
     try:
         return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] not in "ZX"
@@ -306,9 +323,10 @@ def test_a_killed_run_leaves_no_worker(tmp_path):
     try:
         deadline, first, kids = time.monotonic() + 300, set(), set()
         while time.monotonic() < deadline and p.poll() is None:  # the kernel's pool, then the verification's
-            now = _children(p.pid)
-            first = first or now
-            if now and not now & first:
+            now = _workers(p.pid)
+            if now and not first:
+                first = now
+            elif now and not now & first:
                 kids = now
                 break
             time.sleep(0.2)

@@ -1,9 +1,19 @@
-"""What identifies a solid and the geometry kernel for the collision-geometry cache: figures of
-the exact solid that stay the same when it is written to STEP and read back, or tessellated again."""
+"""What the caches of the verification stand on: their folder, and what identifies a solid and
+the geometry kernel for the collision geometry's (figures of the exact solid that stay the same
+when it is written to STEP and read back, or tessellated again)."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
+
+
+def cache_root() -> Path:
+    """``$XDG_CACHE_HOME/gafd-cad``, or ``~/.cache/gafd-cad``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "gafd-cad"
 
 
 def ocp_version() -> str:

@@ -18,6 +18,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from .. import __version__
+from .fingerprint import cache_root
 from .trial import PoseError, TrialResult
 
 log = logging.getLogger(__name__)
@@ -26,8 +27,7 @@ FORMAT = 1
 
 
 def folder() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "gafd-cad" / "trials"
+    return cache_root() / "trials"
 
 
 def key(scene, spec, settings, force_n: float) -> str:
@@ -81,27 +81,22 @@ class Store:
             return
         self.items = _read(k)
 
-    def trial(self, job) -> TrialResult | None:
-        d = self.items.get(_job("trial", job))
-        if d is None:
+    def get(self, kind: str, job):
+        """The kept result of a ``trial`` (a TrialResult) or a ``ramp`` (its break-away, a float), or None."""
+        v = self.items.get(_job(kind, job))
+        if v is None:
             return None
         try:
-            d = dict(d)
+            if kind == "ramp":
+                return float(v)  # json writes inf as Infinity and reads it back
+            d = dict(v)
             err = PoseError(d.pop("dx_mm"), d.pop("dy_mm"), d.pop("yaw_deg"))
             return TrialResult(error=err, **d)
-        except (KeyError, TypeError, AttributeError, ValueError):
+        except (KeyError, TypeError, AttributeError, ValueError):  # an entry from another version: run again
             return None
 
-    def put_trial(self, job, r: TrialResult) -> None:
-        self.items[_job("trial", job)] = r.to_dict()
-        self.dirty = True
-
-    def ramp(self, job) -> float | None:
-        v = self.items.get(_job("ramp", job))
-        return None if v is None else float(v)
-
-    def put_ramp(self, job, v: float) -> None:
-        self.items[_job("ramp", job)] = float(v)  # json writes inf as Infinity and reads it back
+    def put(self, kind: str, job, result) -> None:
+        self.items[_job(kind, job)] = float(result) if kind == "ramp" else result.to_dict()
         self.dirty = True
 
     def save(self) -> None:

@@ -31,7 +31,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from .. import __version__
 from ..meshquery import MeshQuery
-from .fingerprint import ocp_version, signature
+from .fingerprint import cache_root, ocp_version, signature
 
 log = logging.getLogger(__name__)
 
@@ -347,8 +347,7 @@ def bulge_mm(pieces, body: MeshQuery, regions=None) -> float:
 
 # --------------------------------------------------------------------------- cache
 def cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "gafd-cad" / "pieces"
+    return cache_root() / "pieces"
 
 
 def _key(kind: str, solid, extra, *params) -> str:

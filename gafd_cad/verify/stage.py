@@ -106,13 +106,12 @@ def _init(xml: str, assets: dict, spec: PickSpec, settings: SimSettings, force: 
     _WORK["pick"] = Pick(mujoco.MjModel.from_xml_string(xml, assets), spec, settings, force)
 
 
-def _trial(job):
-    i, err = job
-    return _WORK["pick"].run(i, err)
-
-
-def _ramp(job):
-    direction, torque, cap = job
+def _job(job):
+    kind, args = job
+    if kind == "trial":
+        i, err = args
+        return _WORK["pick"].run(i, err)
+    direction, torque, cap = args
     return _WORK["pick"].breakaway(np.asarray(direction), torque, cap)
 
 
@@ -219,34 +218,21 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
 def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=None):
     """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
     run on a process pool otherwise; and how many were run."""
-    results = [store.trial(j) if store.k else None for j in trials]
-    breaks = [store.ramp(j) if store.k else None for j in ramps]
-    todo_t = [j for j, r in zip(trials, results) if r is None]
-    todo_r = [j for j, b in zip(ramps, breaks) if b is None]
-    total = len(trials) + len(ramps)
-    done = total - len(todo_t) - len(todo_r)
+    jobs = [("trial", j) for j in trials] + [("ramp", j) for j in ramps]
+    got = [store.get(kind, j) for kind, j in jobs]
+    todo = [i for i, g in enumerate(got) if g is None]
+    done = len(jobs) - len(todo)
     if progress and done:
-        progress(done, total)
-    if todo_t or todo_r:
-        with _pool(sc, spec, settings, force, max(1, min(workers, len(todo_t) + len(todo_r)))) as pool:
-            got = {}
-            for j, r in zip(todo_t, pool.map(_trial, todo_t)):
-                got[j[0]] = r
-                store.put_trial(j, r)
+        progress(done, len(jobs))
+    if todo:
+        with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
+            for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
+                got[i] = r
+                store.put(*jobs[i], r)
                 done += 1
                 if progress:
-                    progress(done, total)
-            results = [r if r is not None else got[j[0]] for j, r in zip(trials, results)]
-            gotr = []
-            for j, b in zip(todo_r, pool.map(_ramp, todo_r)):
-                gotr.append(b)
-                store.put_ramp(j, b)
-                done += 1
-                if progress:
-                    progress(done, total)
-            it = iter(gotr)
-            breaks = [b if b is not None else next(it) for b in breaks]
-    return results, breaks, len(todo_t) + len(todo_r)
+                    progress(done, len(jobs))
+    return got[:len(trials)], got[len(trials):], len(todo)
 
 
 def _refine(inp, opts, force, spec, errors, results, workers) -> dict:
