@@ -61,6 +61,7 @@ def _boolean(op, a, b, what: str, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS
     op.SetTools(tools)
     op.SetFuzzyValue(fuzzy)
     op.SetRunParallel(False)
+    op.SetNonDestructive(True)  # the arguments stay as they are: a boolean on a finger never alters the finger
     op.Build()
     if not op.IsDone() or op.Shape().IsNull():
         raise OccError(f"boolean {what} failed")
@@ -106,6 +107,7 @@ def split_by_planes(shape, planes) -> list:
     sp.SetTools(tools)
     sp.SetFuzzyValue(TOL.boolean_fuzzy_mm)
     sp.SetRunParallel(False)
+    sp.SetNonDestructive(True)
     sp.Build()
     if not sp.IsDone() or sp.Shape().IsNull():
         raise OccError("splitting the part by planes failed")
