@@ -309,29 +309,26 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
-def test_a_killed_run_leaves_no_worker(tmp_path):
-    """kill -9 of a run (the OOM killer, a CI timeout) while its verification's process pool
-    works: the workers go with it, none goes on burning a core."""
+def test_a_killed_run_leaves_no_worker(ball_run, tmp_path):
+    """kill -9 of a verification (the OOM killer, a CI timeout) while its process pool works: the
+    workers go with it, none goes on burning a core.  ``gafd-cad verify --fresh`` on a copy of a
+    design: its only pool is the simulation's."""
     import signal
     import subprocess
     import sys
     import time
 
-    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "-o",
-                          str(tmp_path / "o"), "--trials", "40", "--no-html", "-q"],
+    out = tmp_path / "v"
+    shutil.copytree(ball_run[0], out)
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", "verify", str(out), "--trials", "40", "--fresh", "-q"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline, first, kids = time.monotonic() + 300, set(), set()
-        while time.monotonic() < deadline and p.poll() is None:  # the kernel's pool, then the verification's
-            now = _workers(p.pid)
-            if now and not first:
-                first = now
-            elif now and not now & first:
-                kids = now
-                break
-            time.sleep(0.2)
-        time.sleep(2.0)  # the simulation workers at work
-        assert kids, "the run started no worker processes"
+        deadline, kids = time.monotonic() + 300, set()
+        while time.monotonic() < deadline and p.poll() is None and not kids:
+            kids = _workers(p.pid)
+            time.sleep(0.1)
+        assert kids, "the verification started no worker processes"
+        time.sleep(1.0)  # the simulation workers at work
         p.send_signal(signal.SIGKILL)
         p.wait(timeout=30)
         end = time.monotonic() + 10
