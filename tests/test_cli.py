@@ -54,6 +54,8 @@ def bad_inputs(tmp):
         ("finger material", [BALL, "--finger-material", "unobtainium"], 5, r"unknown finger material"),
         ("part material", [BALL, "--part-material", "cheese"], 5, r"unknown part material"),
         ("bad option value", [BALL, "--points", "many"], 2, r"expected a whole number"),
+        ("zero points", [BALL, "--points", "0"], 2, r"expected a number >= 1, got 0"),
+        ("negative trials", [BALL, "--trials", "-1"], 2, r"expected a number >= 0, got -1"),
         ("unknown option", [BALL, "--colour", "red"], 2, r"unrecognized arguments"),
         ("grasp type", [BALL, "--grasp", "sideways"], 2, r"invalid choice"),
         ("too many points", [BALL, "--points", "999999"], 2, r"more than the 50000"),
