@@ -21,7 +21,7 @@ import numpy as np
 
 from .arrange import Arrangement, arrange
 from .arrange.sample import select_points
-from .design import envelope, loop, payload, pose
+from .design import aside, envelope, loop, payload, pose
 from .design.loop import Attempt, Design
 from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError, UsageError
 from .grasp import synthesis
@@ -108,6 +108,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
                            progress=progress("design attempts"), opts_for=_opts_for(opts, arr, setup),
                            payloads=payloads, accept=accept)
         timings["design"] = time.perf_counter() - t
+        _mark_ranking(rep, opts, syn, pts, inward, setup, outcome, payloads, tol)
         if outcome.design is None:
             if any(a.outcome == Outcome.UNVERIFIED for a in outcome.attempts):
                 raise NotVerified(loop.verified_message(outcome.attempts))
@@ -151,6 +152,22 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
         rep["timings_s"] = {k: round(v, 4) for k, v in timings.items()}
         report.write_json(inside(tmp, "report.json"), rep)
     return result
+
+
+def _mark_ranking(rep: dict, opts: Options, syn: Synthesis, pts: np.ndarray, inward: np.ndarray, setup: pose.Setup,
+                  outcome: loop.LoopResult, payloads: dict, tol: Tolerances) -> None:
+    """Table 1's sets marked realisable or not, and the rule that set aside each set ranked above
+    the designed one (report.json's ``grasps[].realisable`` and ``set_aside``)."""
+    if opts.method == Method.ENVELOPE:  # its sets come from the part's shape, not from the ranking
+        return
+    screened = aside.realisable(syn.ranked, pts, inward, setup, tol)
+    for g, why in zip(rep["grasps"], screened):
+        g["realisable"] = why is None
+        if why is not None:
+            g["not_realisable"] = why
+    designed = outcome.design.grasp.id if outcome.design is not None else None
+    failed = {key: c.reason for key, c in payloads.items() if not c.ok}
+    rep["set_aside"] = [s.to_dict() for s in aside.set_aside(syn.ranked, screened, designed, outcome.attempts, failed)]
 
 
 def _design_options(opts: Options) -> DesignOptions:

@@ -3,12 +3,14 @@ terminal, and the quiet / verbose / JSON modes."""
 
 from __future__ import annotations
 
+import csv
 import os
 import re
 import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from conftest import PARTS, run_cli
 
@@ -82,3 +84,38 @@ def test_quiet_and_verbose(tmp_path):
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "v", "--grasp-only", "-v")
     assert r.returncode == 0
     assert "data arrangement" in r.stderr and "grasp:" in r.stderr and "part      ping_pong_ball.step" in r.stdout
+
+
+def _tilt_deg(a, b, approach=(0.0, 0.0, 1.0)):
+    d = np.asarray(b, float) - np.asarray(a, float)
+    return float(np.degrees(np.arcsin(abs(d @ np.asarray(approach)) / np.linalg.norm(d))))
+
+
+def test_the_ball_says_why_the_best_sets_were_not_designed(ball_run):
+    """GS-3373 tops Table 1 but the design is another set: the summary, report.json and
+    report.html name the rule, with the set's own tilt recomputed here from its contacts."""
+    out, rep, proc = ball_run
+    best, designed = rep["grasps"][0], rep["design"]["grasp_id"]
+    assert best["id"] != designed
+    ranks = {g["id"]: g["rank"] for g in rep["grasps"]}
+    above = [g for g in rep["grasps"] if g["rank"] < ranks[designed]]
+    aside = rep["set_aside"]
+    assert [a["grasp_id"] for a in aside] == [g["id"] for g in above] and aside[0]["grasp_id"] == best["id"]
+    limit = 15.0
+    for g, a in zip(above, aside):
+        tilt = _tilt_deg(*(c["position_mm"] for c in g["contacts"]))
+        assert a["rule"] == "gripper" and g["realisable"] is False
+        assert tilt > limit
+        m = re.search(r"closing axis ([\d.]+) deg out of the plane normal to the approach \(limit 15 deg\)", a["reason"])
+        assert m and float(m.group(1)) == pytest.approx(tilt, abs=0.06)
+    # the realisable marks of Table 1 agree with the tilt rule for every set (undercuts do not occur on a ball's equator band)
+    for g in rep["grasps"]:
+        tilt = _tilt_deg(*(c["position_mm"] for c in g["contacts"]))
+        assert g["realisable"] == (tilt <= limit) or "facing away" in g.get("not_realisable", "")
+    assert next(g for g in rep["grasps"] if g["id"] == designed)["realisable"] is True
+    assert f"{best['id']} (rank 1): the gripper cannot realise it: closing axis" in proc.stdout
+    page = (out / "report.html").read_text()
+    assert f"<li>{best['id']} (rank 1): the gripper cannot realise it: closing axis" in page
+    assert "gripper can realise" in page and "<td>designed</td>" in page
+    rows = list(csv.DictReader((out / "grasps.csv").open()))
+    assert [r["realisable"] for r in rows] == ["yes" if g["realisable"] else "no" for g in rep["grasps"]]

@@ -200,7 +200,7 @@ def clash_markdown(doc: dict) -> str:
         lines.append(f"| {p['a']} / {p['b']} | {'yes' if p['allowed_contact'] else 'no'} | {p['checked_poses']} | {d} | "
                      f"{p['min_distance_pose']} | {p['broad_hits']} | {p['exact_checks']} | "
                      f"{p['max_interference_mm3']:.4g} | {p['verdict']} |")
-    lines += ["", "## Attempts", "", "| grasp set | rank | epsilon | outcome | reason |", "|---|---|---|---|---|"]
+    lines += ["", "## Attempts", "", "| grasp set | rank among realisable | epsilon | outcome | reason |", "|---|---|---|---|---|"]
     for a in doc["attempts"]:
         lines.append(f"| {a['grasp_id']} | {a['rank']} | {a['epsilon']:.6g} | {a['outcome']} | {a['reason']} |")
     return "\n".join(lines) + "\n"

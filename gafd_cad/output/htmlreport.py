@@ -17,6 +17,7 @@ import numpy as np
 
 from . import render
 from .export import FINGER_RGB, HOUSING_RGB, PART_RGB
+from .report import direction_name
 
 SET_COLOURS = [(0.85, 0.1, 0.1), (0.1, 0.45, 0.85), (0.1, 0.65, 0.2), (0.8, 0.45, 0.0), (0.55, 0.2, 0.7)]
 
@@ -131,10 +132,22 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
     parts.append("<h2>Grasp: the best grasp sets (seed Fig. 6) and their ranking (seed Table 1)</h2>")
     parts.append(_img(figs["best_sets"], "the five best grasp sets (red first)"))
     k = c["min_contacts"]
+    designed = (report.get("design") or {}).get("grasp_id")
+    judged = any("realisable" in g for g in report["grasps"])
     rows = [[g["rank"], g["id"], *[f"P-{x['point_id']}" for x in g["contacts"]], *[f"S-{x['face_id']}" for x in g["contacts"]],
-             g["type"], f"{g['epsilon']:.6g}"] for g in report["grasps"]]
+             g["type"], f"{g['epsilon']:.6g}",
+             *([("designed" if g["id"] == designed else "yes" if g.get("realisable") else "no")] if judged else [])]
+            for g in report["grasps"]]
     parts.append(_table(rows, ["rank", "grasp set", *[f"point {i + 1}" for i in range(k)],
-                               *[f"surface {i + 1}" for i in range(k)], "type", "epsilon"]))
+                               *[f"surface {i + 1}" for i in range(k)], "type", "epsilon",
+                               *(["gripper can realise"] if judged else [])]))
+    aside = report.get("set_aside") or []
+    if aside:
+        frm = report["design"]["approach_from"]
+        parts.append(f'<p id="set-aside">Why the {len(aside)} set(s) ranked above {html.escape(str(designed))} were '
+                     f"not designed (the gripper approaching from {direction_name(frm)}):</p><ul>"
+                     + "".join(f"<li>{html.escape(a['grasp_id'])} (rank {a['rank']}): {html.escape(a['reason'])}</li>"
+                               for a in aside) + "</ul>")
     if design is not None:
         parts.append("<h2>Finger design: the fingers at the grasp pose (seed Fig. 8)</h2>")
         captions = {"iso": "isometric", "side": "across the closing axis", "end": "along the closing axis",
@@ -152,7 +165,7 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
                  f"{q['max_interference_mm3']:.3g}", q["verdict"]] for q in clash["pairs"]]
         parts.append(_table(rows, ["pair", "poses", "min distance mm", "at", "interference mm3", "verdict"]))
         rows = [[a["grasp_id"], a["rank"], f"{a['epsilon']:.6g}", a["outcome"], a["reason"]] for a in clash["attempts"]]
-        parts.append(_table(rows, ["grasp set", "rank", "epsilon", "outcome", "reason"]))
+        parts.append(_table(rows, ["grasp set", "rank among realisable", "epsilon", "outcome", "reason"]))
         pl = report["payload"]
         parts.append("<h2>Payload check</h2>")
         parts.append(_table([[f"{pl['mass_kg'] * 1000:.1f} g", pl["mu"], pl["contacts"], pl["safety_factor"],

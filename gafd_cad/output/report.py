@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import __version__
 from ..arrange import Arrangement
+from ..design.aside import SetAside, summary_lines
 from ..design.loop import Design
 from ..grasp.ranking import Synthesis
 from ..kinds import plain
@@ -51,10 +52,26 @@ def write_grasps(path: Path, rows: list[dict], k: int) -> None:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(["rank", "set_id", *[f"point_{i + 1}" for i in range(k)], *[f"surface_{i + 1}" for i in range(k)],
-                    "type", "epsilon"])
+                    "type", "epsilon", "realisable"])
         for g in rows:
             w.writerow([g["rank"], g["id"], *[f"P-{c['point_id']}" for c in g["contacts"]],
-                        *[f"S-{c['face_id']}" for c in g["contacts"]], g["type"], fmt(g["epsilon"])])
+                        *[f"S-{c['face_id']}" for c in g["contacts"]], g["type"], fmt(g["epsilon"]),
+                        _yes_no(g.get("realisable"))])
+
+
+def direction_name(v) -> str:
+    """+Z for an axis direction, else the vector."""
+    v = np.asarray(v, dtype=float)
+    for i, axis in enumerate("XYZ"):
+        if abs(abs(v[i]) - 1.0) < 1e-9:
+            return f"{'+' if v[i] > 0 else '-'}{axis}"
+    return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
+
+
+def _yes_no(flag: bool | None) -> str:
+    """A set the gripper can realise from the approach side: yes, no, or blank when not judged
+    (--grasp-only, the enveloping method)."""
+    return "" if flag is None else ("yes" if flag else "no")
 
 
 def write_json(path: Path, data: dict) -> None:
@@ -167,6 +184,14 @@ def summary(report: dict) -> str:
         best = report["grasps"][0]
         lines.append(f"best      {best['id']} ({best['type']}) epsilon {best['epsilon']:.6g} on "
                      + ", ".join(f"P-{x['point_id']}/S-{x['face_id']}" for x in best["contacts"]))
+    aside = report.get("set_aside") or []
+    if aside:
+        d = report.get("design") or {}
+        frm, below = d.get("approach_from"), d.get("grasp_id") not in {g["id"] for g in report["grasps"]}
+        lines.append(f"set aside {len(aside)} set(s) ranked above the designed one"
+                     + (", every set of grasps.csv" if below else "")
+                     + (f", approach from {direction_name(frm)}" if frm else "") + ":")
+        lines += [f"          {x}" for x in summary_lines([SetAside(**a) for a in aside])]
     d = report.get("design")
     if d:
         lines.append(f"design    {d['grasp_id']} after {d['attempts']} attempt(s): clash {report['clash']['verdict']}; "
