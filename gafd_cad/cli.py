@@ -276,6 +276,7 @@ def _rebuild(argv: list[str]) -> int:
     elif not args.quiet:
         for f in summary["fingers"]:
             print(f"{f['file']}: {f['volume_mm3']:.1f} mm3, {f['mass_g']:.1f} g")
+        print(f"clash     {summary['clash']['verdict']} (clash_report.md)")
         print(f"output    {Path(args.out).resolve()}")
     return 0
 

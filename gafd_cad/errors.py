@@ -21,7 +21,7 @@ class ExitCode(enum.IntEnum):
     GEOMETRY = 4  #: the part is not a usable solid (open, invalid, several solids, zero volume, too big)
     CONFIG = 5  #: gripper or materials file malformed, unknown material
     NO_GRASP = 6  #: no force-closure grasp exists for the contact model and options
-    NO_DESIGN = 7  #: every grasp set tried was unreachable or clashed
+    NO_DESIGN = 7  #: every grasp set tried was unreachable or clashed; rebuild: the rebuilt fingers clash
     PAYLOAD = 8  #: the gripper cannot hold the part (grip force or payload)
     OUTPUT = 9  #: output folder not writable, or holds an earlier result (use --force)
     TIMEOUT = 10  #: --timeout elapsed
@@ -59,6 +59,13 @@ class NoForceClosure(GafdError):
 
 
 class NoFeasibleDesign(GafdError):
+    exit_code = ExitCode.NO_DESIGN
+
+
+class RebuiltClash(GafdError):
+    """``gafd-cad rebuild``: the fingers of an edited params.yaml clash (the folder holds them and
+    the clash report)."""
+
     exit_code = ExitCode.NO_DESIGN
 
 

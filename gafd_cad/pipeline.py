@@ -273,7 +273,7 @@ def _write_design(tmp: Path, opts: Options, arr: Arrangement, d: Design, rep: di
 
     fingers = export.write_fingers(tmp, d, arr.gripper, arr.finger_material.density_g_cm3)
     export.write_assembly(tmp, d, arr)
-    export.write_params(tmp, export.params_document(d, arr))
+    export.write_params(tmp, export.params_document(d, arr, opts.obstacles))
     clash_doc = export.clash_document(d)
     export.write_clash(tmp, clash_doc)
     report.add_design(rep, opts, arr, d, fingers, clash_doc, metrics.evaluate(arr, d), offered, syn)

@@ -4,6 +4,7 @@ the approach, length, the clash check and its retry, the payload check and the r
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -136,6 +137,39 @@ def test_rebuild_round_trip_gives_the_same_step(tmp_path, ball_run):
     assert r.returncode == 0, r.stderr
     for f in ("finger_1.step", "finger_2.step"):
         assert (tmp_path / "rb" / f).read_bytes() == (out / f).read_bytes()
+    # the rebuild re-runs the design run's clash check: the same poses, the same distances
+    ran, again = (json.loads((d / "clash_report.json").read_text()) for d in (out, tmp_path / "rb"))
+    assert again["verdict"] == "clear" and "clash     clear" in r.stdout
+    assert again["motion"] == ran["motion"]
+    assert {(p["a"], p["b"]): p["min_distance_mm"] for p in again["pairs"]} == \
+        pytest.approx({(p["a"], p["b"]): p["min_distance_mm"] for p in ran["pairs"]}, abs=1e-9)
+
+
+def test_rebuild_reports_a_tip_that_reaches_into_the_other_finger(tmp_path, ball_run):
+    """finger_1's tip raised above the ball and made 46 mm deep, so that it reaches over the ball
+    into finger_2: the rebuild writes the fingers and the clash report, and exits 7 naming the pair."""
+    out = ball_run[0]
+    doc = yaml.safe_load((out / "params.yaml").read_text())
+    tip1, tip2 = doc["fingers"][0]["tips"][0], doc["fingers"][1]["tips"][0]
+    tip1["contact"][2] = -27.0  # C's z points down: the ball (radius 20) spans z -20 .. 20 about its centre at 0
+    tip1["depth_in"] = 46.0
+    assert tip1["contact"][2] + tip1["height"] / 2 < -20.0  # wholly above the ball
+    reach = tip1["contact"][0] - tip1["beta"] * tip1["depth_in"]  # where the block now ends along x
+    assert reach > tip2["contact"][0] + 1.0  # past the other finger's contact face
+    p = tmp_path / "edited.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    rb = tmp_path / "rb"
+    r = run_cli("rebuild", p, "-o", rb)
+    assert r.returncode == 7, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert re.search(r"^gafd-cad: error: clash: finger_1 vs finger_2: ", lines[0]), lines[0]
+    report = json.loads((rb / "clash_report.json").read_text())
+    assert report["verdict"] == "clash"
+    pair = next(q for q in report["pairs"] if (q["a"], q["b"]) == ("finger_1", "finger_2"))
+    assert pair["verdict"] == "clash" and pair["min_distance_mm"] < pair["gap_mm"]
+    assert (rb / "finger_1.step").is_file() and (rb / "clash_report.md").read_text().startswith("# Clash report: clash")
+    assert json.loads((rb / "rebuild.json").read_text())["clash"]["verdict"] == "clash"
 
 
 def test_edited_parameter_rebuilds_a_different_finger(tmp_path, ball_run):

@@ -239,6 +239,39 @@ def build_scene(fingers: list[tuple[str, int, object]], part_C, boxes, jaw_grasp
     return Scene(solids, jaw_grasp_mm, tol, gap_mm, defl)
 
 
+@dataclass(frozen=True)
+class MotionCheck:
+    """The clash check of one pair of fingers along the approach and the stroke."""
+
+    scene: Scene = field(repr=False)
+    pairs: tuple[PairResult, ...]
+    poses: tuple[Pose, ...]
+    step_mm: float
+    lift_mm: float
+    jaw_grasp_mm: float
+    jaw_approach_mm: float
+
+    @property
+    def verdict(self) -> Verdict:
+        return verdict(list(self.pairs))
+
+
+def check_motion(fingers: list[tuple[str, int, object]], part_C, boxes, jaw_grasp_mm: float, jaw_approach_mm: float,
+                 table_z_C: float, thinnest_mm: float, tol: Tolerances = TOL, obstacles_C=(),
+                 gap_mm: float = 0.0) -> MotionCheck:
+    """The scene of :func:`build_scene` checked over the approach (from just above the part) and
+    the stroke, in steps of :data:`RULES.clash_step_fraction` of the thinnest finger feature."""
+    step = RULES.clash_step_fraction * thinnest_mm
+    defl = max(RULES.scene_deflection_min_mm, min(RULES.scene_deflection_max_mm, step * RULES.scene_deflection_per_step))
+    scene = build_scene(fingers, part_C, boxes, jaw_grasp_mm, table_z_C, defl, tol, obstacles_C, gap_mm)
+    finger_bottom = max(float(np.max(s.vertices[:, 2])) for s in scene.solids.values() if s.kind == "finger")
+    part_top = float(np.min(scene.solids["workpiece"].vertices[:, 2]))
+    lift = max(0.0, finger_bottom - part_top) + 2 * gap_mm
+    poses = motion_poses(jaw_grasp_mm, jaw_approach_mm, lift, step)
+    pairs = scene.check(clash_pairs(list(scene.solids)), poses)
+    return MotionCheck(scene, tuple(pairs), tuple(poses), step, lift, jaw_grasp_mm, jaw_approach_mm)
+
+
 def clash_pairs(names: list[str]) -> list[tuple[str, str, bool]]:
     """Every pair that must stay apart (True: contact allowed, the intended fingertip contact)."""
     pairs = [("finger_1", "workpiece", True), ("finger_2", "workpiece", True), ("finger_1", "finger_2", False),

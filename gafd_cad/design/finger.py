@@ -92,6 +92,13 @@ class FingerParams:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def thinnest_mm(self) -> float:
+        """The thinnest feature of the tips and the body (the plate is the gripper's)."""
+        sizes = [v for t in self.tips for v in (t.width, t.height)]
+        if self.body is not None:
+            sizes += [self.body.thickness, self.body.width]
+        return float(min(sizes))
+
     @staticmethod
     def from_dict(d: dict) -> FingerParams:
         return FingerParams(

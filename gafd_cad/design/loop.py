@@ -21,7 +21,7 @@ from ..arrange import Arrangement
 from ..grasp.ranking import GraspCandidate
 from ..kinds import Outcome, Verdict
 from ..options import DesignOptions
-from ..tolerances import RULES, TOL, Tolerances
+from ..tolerances import TOL, Tolerances
 from . import clash
 from .clip import PartMesh
 from .finger import Built
@@ -148,20 +148,14 @@ def try_grasp(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: Desig
         except OCC_ERRORS:
             grown = None  # each finger grows the part near its tips instead
     fingers = tuple(_build(params, part_C, grown) for params in lay.fingers)
-    step = RULES.clash_step_fraction * lay.thinnest_mm(arr.gripper)
-    defl = max(RULES.scene_deflection_min_mm, min(RULES.scene_deflection_max_mm, step * RULES.scene_deflection_per_step))
     W_to_C = np.linalg.inv(pose.matrix_C_to_W())
     obstacles = [(o.name, transform.transformed(o.solid, W_to_C)) for o in arr.obstacles]
-    scene = clash.build_scene([(b.params.name, b.params.jaw, b.solid) for b in fingers], part_C, lay.boxes(arr.gripper),
-                              lay.jaw_grasp_mm, pose.table_z_C, defl, tol, obstacles, opts.gap_mm)
-    finger_bottom = max(float(np.max(s.vertices[:, 2])) for s in scene.solids.values() if s.kind == "finger")
-    part_top = float(np.min(scene.solids["workpiece"].vertices[:, 2]))
-    lift = max(0.0, finger_bottom - part_top) + 2 * opts.gap_mm
-    poses = clash.motion_poses(lay.jaw_grasp_mm, lay.jaw_approach_mm, lift, step)
-    pairs = scene.check(clash.clash_pairs(list(scene.solids)), poses)
+    check = clash.check_motion([(b.params.name, b.params.jaw, b.solid) for b in fingers], part_C,
+                               lay.boxes(arr.gripper), lay.jaw_grasp_mm, lay.jaw_approach_mm, pose.table_z_C,
+                               lay.thinnest_mm(arr.gripper), tol, obstacles, opts.gap_mm)
     notes = tuple(n for b in fingers for n in b.notes)
-    return Design(grasp, pose, lay, fingers, part_C, setup, opts, scene, tuple(pairs), tuple(poses), step, lift,
-                  payload=payload, notes=notes)
+    return Design(grasp, pose, lay, fingers, part_C, setup, opts, check.scene, check.pairs, check.poses, check.step_mm,
+                  check.lift_mm, payload=payload, notes=notes)
 
 
 def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempts: int = 20, tol: Tolerances = TOL,

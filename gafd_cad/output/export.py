@@ -13,7 +13,7 @@ import numpy as np
 import yaml
 
 from .. import __version__
-from ..design.clash import verdict
+from ..design.clash import MotionCheck, verdict
 from ..design.metrics import footprint
 from ..errors import OccError
 from ..kinds import plain
@@ -134,7 +134,7 @@ def write_assembly(tmp: Path, design, arr) -> Path:
     return p
 
 
-def params_document(design, arr) -> dict:
+def params_document(design, arr, obstacles=()) -> dict:
     """Everything ``gafd-cad rebuild`` needs to make the same fingers again (params.yaml)."""
     from dataclasses import asdict
 
@@ -154,6 +154,7 @@ def params_document(design, arr) -> dict:
                  "table_height_mm": design.setup.table_height_mm},
         "layout": {"jaw_grasp_mm": lay.jaw_grasp_mm, "jaw_approach_mm": lay.jaw_approach_mm,
                    "standoff_mm": lay.standoff_mm, "gap_mm": lay.gap_mm},
+        "obstacles": [str(Path(o).resolve()) for o in obstacles],
         "options": asdict(design.options),
         "fingers": [b.params.to_dict() for b in design.fingers],
     }
@@ -169,19 +170,26 @@ def write_params(tmp: Path, doc: dict) -> Path:
 
 def clash_document(design) -> dict:
     """clash_report.json: every pair over every pose, and every grasp set the loop tried."""
+    check = MotionCheck(design.scene, design.pairs, design.poses, design.step_mm, design.lift_mm,
+                        design.layout.jaw_grasp_mm, design.layout.jaw_approach_mm)
+    return motion_document(design.grasp.id, check, [a.to_dict() for a in design.attempts])
+
+
+def motion_document(grasp_id: str, check: MotionCheck, attempts: list[dict]) -> dict:
+    """clash_report.json of one :class:`~gafd_cad.design.clash.MotionCheck`."""
     return {
         "schema_version": 1,
-        "verdict": verdict(list(design.pairs)),
-        "grasp_id": design.grasp.id,
-        "tolerance_mm3": design.scene.tol.clash_volume_mm3 if design.scene else None,
+        "verdict": verdict(list(check.pairs)),
+        "grasp_id": grasp_id,
+        "tolerance_mm3": check.scene.tol.clash_volume_mm3 if check.scene else None,
         "method": "python-fcl broad phase on tessellations + containment test (winding number), "
                   "OpenCascade BRepAlgoAPI_Common volume for every hit",
-        "motion": {"step_mm": design.step_mm, "approach_lift_mm": design.lift_mm,
-                   "jaw_approach_mm": design.layout.jaw_approach_mm, "jaw_grasp_mm": design.layout.jaw_grasp_mm,
-                   "poses": len(design.poses)},
-        "poses": [{"label": p.label, "phase": p.phase, "lift_mm": p.lift_mm, "jaw_mm": p.jaw_mm} for p in design.poses],
-        "pairs": [p.to_dict() for p in design.pairs],
-        "attempts": [a.to_dict() for a in design.attempts],
+        "motion": {"step_mm": check.step_mm, "approach_lift_mm": check.lift_mm,
+                   "jaw_approach_mm": check.jaw_approach_mm, "jaw_grasp_mm": check.jaw_grasp_mm,
+                   "poses": len(check.poses)},
+        "poses": [{"label": p.label, "phase": p.phase, "lift_mm": p.lift_mm, "jaw_mm": p.jaw_mm} for p in check.poses],
+        "pairs": [p.to_dict() for p in check.pairs],
+        "attempts": attempts,
     }
 
 

@@ -1,8 +1,12 @@
 """``gafd-cad rebuild params.yaml -o OUT``: regenerate the fingers from their parameters.
 
-The parameters (``params.yaml``, written by a design run) name the workpiece, the grasp pose,
-the finger material and every dimension of each finger.  Edit a value (a tip size, the body
-path, the section, a hole) and rebuild: the same parameters give byte-identical STEP files.
+The parameters (``params.yaml``, written by a design run) name the workpiece, the gripper, the
+grasp pose, the finger material and every dimension of each finger.  Edit a value (a tip size,
+the body path, the section, a hole) and rebuild: the same parameters give byte-identical STEP
+files.  The rebuilt fingers go through the design run's clash and interference check (the
+approach, the stroke and the grasp pose, with the part, the jaws, the housing, the table and
+the run's obstacles); the clash report is written beside them, and a clash ends the command with
+exit code 7 naming the pair.
 """
 
 from __future__ import annotations
@@ -12,12 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arrange.load import load_part
+from ..arrange.gripper import load_gripper
+from ..arrange.load import load_obstacles, load_part
 from ..arrange.materials import load_materials
-from ..arrange.yamlio import read_yaml
+from ..arrange.yamlio import read_yaml, templates_dir
+from ..design import clash
 from ..design.finger import FingerParams
 from ..design.finger import build as build_finger
-from ..errors import ConfigError
+from ..design.jaws import gripper_boxes
+from ..errors import ConfigError, RebuiltClash
+from ..kinds import Verdict
+from ..tolerances import TOL
 from . import export
 from .outdir import OutputFolder, inside
 
@@ -40,6 +49,7 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
         raise ConfigError(f"{params_path}: malformed finger parameters ({e.__class__.__name__}: {e}); "
                           f"start again from a params.yaml that gafd-cad wrote") from None
     density = load_materials().get(material, "finger").density_g_cm3
+    gripper = _gripper(doc, params_path)
     if not part_file.is_absolute():
         part_file = (Path(params_path).resolve().parent / part_file).resolve()
     folder = OutputFolder(out, force=force, marker="rebuild.json")
@@ -55,14 +65,56 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
             grown = build.offset_solid(part_C, clearance)
         except OCC_ERRORS:
             grown = None  # each finger grows the part near its tips, as the design run did
-    built = [(f, export.to_mount_frame(build_finger(f, part_C, grown).solid, f.mount_frame_C)) for f in fingers]
+    solids_C = [build_finger(f, part_C, grown).solid for f in fingers]
+    built = [(f, export.to_mount_frame(s, f.mount_frame_C)) for f, s in zip(fingers, solids_C)]
+    check = _clash_check(doc, params_path, gripper, fingers, solids_C, part_C, M)
+    clash_doc = export.motion_document(doc["grasp"]["id"], check, [])
+    clashing = [p for p in check.pairs if p.verdict == Verdict.CLASH]
     summary = {"schema_version": 1, "params": str(Path(params_path).resolve()), "finger_material": material,
-               "fingers": []}
+               "fingers": [], "clash": {"verdict": clash_doc["verdict"], "pairs": [clash.clash_reason(p) for p in clashing]}}
     with folder as tmp:
         for f, local in built:
             vol = export.write_finger_files(tmp, f.name, f.jaw, local, doc["gripper"]["name"], doc["grasp"]["id"])
             summary["fingers"].append({"name": f.name, "file": f"{f.name}.step", "volume_mm3": vol,
                                        "mass_g": vol * 1e-3 * density})
+        export.write_clash(tmp, clash_doc)
         inside(tmp, "params.yaml").write_text(Path(params_path).read_text())
         inside(tmp, "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if clashing:
+        more = f" (and {len(clashing) - 1} more pair(s))" if len(clashing) > 1 else ""
+        raise RebuiltClash(f"clash: {clash.clash_reason(clashing[0])}{more}; the fingers and clash_report.md are in "
+                           f"{out}; change the finger's dimensions in {params_path} and rebuild")
     return summary
+
+
+def _gripper(doc: dict, params_path: Path):
+    """The gripper of the params: its file, else the template of that file's name."""
+    g = doc["gripper"]
+    path = Path(g.get("file") or "")
+    if g.get("file") and path.is_file():
+        return load_gripper(path)
+    if g.get("file") and (templates_dir() / "grippers" / path.name).is_file():
+        return load_gripper(templates_dir() / "grippers" / path.name)
+    raise ConfigError(f"{params_path}: the gripper file {g.get('file')!r} of {g.get('name')!r} does not exist; "
+                      f"set gripper.file to the gripper's YAML")
+
+
+def _clash_check(doc: dict, params_path: Path, gripper, fingers, solids_C, part_C, M: np.ndarray) -> clash.MotionCheck:
+    """The design run's clash check on the rebuilt fingers, at the params' pose and jaw positions."""
+    from ..occ import transform
+
+    try:
+        lay, pose = doc["layout"], doc["pose"]
+        s_g, s_a = float(lay["jaw_grasp_mm"]), float(lay["jaw_approach_mm"])
+        standoff, gap = float(lay["standoff_mm"]), float(lay.get("gap_mm", 0.0))
+        approach = np.asarray(pose["approach_from"], dtype=float)
+        table_z_C = float(M[:3, 3] @ approach - float(pose["table_height_mm"]))
+        obstacle_files = [Path(p) for p in doc.get("obstacles") or []]
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"{params_path}: malformed layout or pose ({e.__class__.__name__}: {e}); "
+                          f"start again from a params.yaml that gafd-cad wrote") from None
+    W_to_C = np.linalg.inv(M)
+    obstacles = [(o.name, transform.transformed(o.solid, W_to_C)) for o in load_obstacles(obstacle_files)]
+    thinnest = min(min(f.thinnest_mm() for f in fingers), gripper.plate_thickness_mm)
+    return clash.check_motion([(f.name, f.jaw, s) for f, s in zip(fingers, solids_C)], part_C,
+                              gripper_boxes(gripper, s_g, standoff), s_g, s_a, table_z_C, thinnest, TOL, obstacles, gap)
