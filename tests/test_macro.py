@@ -76,6 +76,9 @@ def test_macro_header_and_hygiene():
                 "__Wiki__", "__Icon__", "__Help__", "__Status__", "__Requires__", "__Communication__", "__Files__"):
         assert isinstance(meta.get(key), str), key
     assert meta["__License__"] == "Apache-2.0"
+    # no address of a web site or repository the project does not have
+    assert all(not meta[k] for k in ("__Web__", "__Wiki__", "__Communication__")), meta
+    assert "http" not in MACRO.read_text(encoding="utf-8")
     assert meta["__Files__"] == MACRO.name
     imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
