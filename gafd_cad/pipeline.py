@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from .arrange import Arrangement, arrange
+from .arrange import plausible
 from .arrange.sample import select_points
 from .design import aside, envelope, loop, payload, pose
 from .design.loop import Attempt, Design
@@ -71,6 +72,10 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     inward = -arr.cloud.normals[sample_idx]
     designing = not opts.grasp_only
     setup = _setup(opts, arr) if designing else None
+    warnings = plausible.warnings(arr, opts.grasp, setup.approach_from if setup is not None else None,
+                                  opts.grip_force_n if opts.verify and designing else None)
+    for w in warnings:
+        log.warning("warning: %s", w)
     mask = None
     if designing and opts.method in (Method.GAFD, Method.PADS):
         def mask(combos: np.ndarray) -> np.ndarray:
@@ -83,7 +88,6 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     timings["grasp"] = time.perf_counter() - t
     log.info("grasp: %d sets, %d force closure, %d qhull calls, %.2f s", syn.sets_considered, syn.force_closure_sets,
              syn.hulls, timings["grasp"])
-    warnings = []
     if syn.sampled:
         warnings.append(f"C({syn.points},{syn.k}) = {syn.sets_total} sets exceed the budget of {syn.budget}: "
                         f"{syn.sets_considered} sets were sampled uniformly")

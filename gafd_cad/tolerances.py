@@ -112,6 +112,11 @@ class DesignRules:
     min_bend_radius_mm: float = 3.0
     #: the first straight run below the plate, in bend radii (a 90 deg bend needs 1 / 0.45 of it)
     leg_drop_bends: float = 2.3
+    #: plausibility warnings: a friction coefficient above this is more than dry finger/part
+    #: pairs show (rubber on clean steel reaches about 1; the materials table's highest is below)
+    plausible_mu_max: float = 1.5
+    #: ... a part smaller than this overall (mm) was probably exported in other units
+    plausible_min_size_mm: float = 1.0
 
 
 TOL = Tolerances()

@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 
+import numpy as np
 import pytest
 import yaml
 from conftest import PARTS, ROOT, one_line_error, run_cli
@@ -129,3 +130,55 @@ def test_python_m_and_console_script_agree(tmp_path):
 
     r = subprocess.run([exe, "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == run_cli("--version").stdout.strip()
+
+
+# --------------------------------------------------------------------------- plausibility warnings
+def test_mu_5_warns_on_stderr_and_in_the_report(tmp_path):
+    out = tmp_path / "mu5"
+    r = run_cli(BALL, "-o", out, "--mu", "5", "--no-verify", "--no-html")
+    assert r.returncode == 0, r.stderr
+    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("gafd-cad: warning: ")]
+    assert len(warned) == 1 and "friction coefficient 5 from --mu is above 1.5" in warned[0], r.stderr
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["contact"]["mu"] == 5.0
+    assert [w for w in rep["warnings"] if "friction coefficient 5" in w] == [warned[0].removeprefix("gafd-cad: warning: ")]
+    # a plausible run warns of nothing: the default pair is rubber on ABS, mu 0.6
+    r = run_cli(BALL, "-o", tmp_path / "mu06", "--grasp-only", "--points", "30")
+    assert r.returncode == 0 and "warning" not in r.stderr
+    assert json.loads((tmp_path / "mu06" / "report.json").read_text())["warnings"] == []
+
+
+def test_a_part_wider_than_the_opening_and_an_impossible_grip_force_warn(tmp_path):
+    """A 60 x 50 mm plate for a gripper that opens 40 mm: the warning comes before the design
+    loop's own verdict; a --grip-force below the template's minimum warns too."""
+    from gafd_cad.occ import build, step
+
+    plate = tmp_path / "plate.step"
+    step.write_step([step.Component("plate", build.box(np.array([0.0, 0, 0]), np.array([60.0, 50, 8])))], plate)
+    r = run_cli(plate, "schunk_pgn_plus_p_80", "-o", tmp_path / "p", "--points", "40", "--grip-force", "5",
+                "--no-verify")
+    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("gafd-cad: warning: ")]
+    assert any("at least 50.0 mm wide in every direction across the approach, more than the 40 mm" in w
+               for w in warned), r.stderr
+    assert not any("grip-force" in w for w in warned)  # --no-verify: the grip force is not used
+    assert r.returncode in (6, 7) and "Traceback" not in r.stderr
+    r = run_cli(BALL, "-o", tmp_path / "g", "--grip-force", "5", "--trials", "0", "--no-html")
+    assert r.returncode == 0, r.stderr
+    assert "gafd-cad: warning: --grip-force 5 N is below the Robotiq 2F-85's minimum of 20 N" in r.stderr
+    rep = json.loads((tmp_path / "g" / "report.json").read_text())
+    assert any(w.startswith("--grip-force 5 N is below") for w in rep["warnings"])
+
+
+def test_narrowest_width_of_a_turned_bar():
+    """A 100 x 10 mm bar turned 30 deg about the approach: its bounding box is 91.6 x 58.7 mm,
+    its narrowest width 10 mm."""
+    from gafd_cad.arrange.plausible import grip_force_warning, narrowest_width_mm
+
+    corners = np.array([[x, y, z] for x in (-50, 50) for y in (-5, 5) for z in (0, 3)], dtype=float)
+    c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
+    turned = corners @ np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+    assert np.ptp(turned[:, 0]) > 80 and np.ptp(turned[:, 1]) > 50
+    assert narrowest_width_mm(turned, np.array([0.0, 0, 1])) == pytest.approx(10.0, abs=0.02)
+    assert narrowest_width_mm(turned, np.array([0.0, 0, 1.0]), steps=720) == pytest.approx(10.0, abs=1e-3)
+    assert grip_force_warning(100, 20, 235, "Robotiq 2F-85") is None
+    assert "above the Robotiq 2F-85's maximum of 235 N" in grip_force_warning(300, 20, 235, "Robotiq 2F-85")

@@ -9,17 +9,21 @@ the verification section of report.json and of report.html.
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
+from ..arrange.plausible import grip_force_warning
 from ..errors import ConfigError, InputError, OutputError, PayloadError
 from . import outputs
 from .inputs import SimInputs, from_folder
 from .scene import Scene, SimSettings
 from .stage import Verification, VerifyOptions, verify
 from .trial import PickSpec
+
+log = logging.getLogger(__name__)
 
 
 def check_payload(inp: SimInputs) -> None:
@@ -63,12 +67,18 @@ def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progr
     scene = load_scene(out) if use_scene else None
     if scene is not None:
         opts = replace(opts, settings=scene[3], grip_force_n=scene[2])
+    warnings = []
+    if opts.grip_force_n is not None:
+        w = grip_force_warning(opts.grip_force_n, inp.grip_force_min_n, inp.grip_force_max_n, inp.gripper_name)
+        if w:
+            log.warning("warning: %s", w)
+            warnings.append(w)
     v = verify(inp, opts, progress, scene=scene[0] if scene else None)
-    write_into(out, v, v.spec, v.summary["grip_force_n"])
+    write_into(out, v, v.spec, v.summary["grip_force_n"], warnings)
     return v
 
 
-def write_into(out: Path, v: Verification, spec: PickSpec, force: float) -> None:
+def write_into(out: Path, v: Verification, spec: PickSpec, force: float, warnings=()) -> None:
     """verification.json, sim/, report.json's section and report.html's, all or nothing: written
     into a temporary folder inside ``out``, then moved in place, the old files kept aside until
     every new one is in and put back if a move fails; report.json last."""
@@ -82,7 +92,7 @@ def write_into(out: Path, v: Verification, spec: PickSpec, force: float) -> None
     asided: list[str] = []
     try:
         outputs.write(tmp, v, spec, force)
-        outputs.write_report_section(tmp / "report.json", _read(out / "report.json"), v)
+        outputs.write_report_section(tmp / "report.json", _read(out / "report.json"), v, warnings)
         if (out / "report.html").is_file():
             page = (out / "report.html").read_text()
             (tmp / "report.html").write_text(outputs.put_section(page, outputs.section(v)))

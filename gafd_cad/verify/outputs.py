@@ -35,9 +35,12 @@ def write(folder: Path, v, spec, force_n: float) -> None:
         (sim / "frame.png").write_bytes(v.frame_png)
 
 
-def write_report_section(path: Path, report: dict, v) -> None:
-    """report.json (``report``, as read) with its verification section, written to ``path``."""
-    Path(path).write_text(json.dumps({**report, "verification": v.summary}, indent=2, default=_json) + "\n")
+def write_report_section(path: Path, report: dict, v, warnings=()) -> None:
+    """report.json (``report``, as read) with its verification section and any new ``warnings``,
+    written to ``path``."""
+    old = list(report.get("warnings") or [])
+    doc = {**report, "warnings": old + [w for w in warnings if w not in old], "verification": v.summary}
+    Path(path).write_text(json.dumps(doc, indent=2, default=_json) + "\n")
 
 
 def _json(o):

@@ -1,0 +1,69 @@
+"""Plausibility warnings: inputs that gafd-cad accepts but that are probably a mistake.
+
+Each is one line for stderr and report.json's ``warnings``: a friction coefficient no dry
+material pair reaches, a part too small to be in mm or too wide for the gripper to open around
+it, a grip force outside what the gripper can set.  Refusals (a part heavier than the payload,
+a bad file) are errors elsewhere; these only warn.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinds import GraspChoice
+from ..tolerances import RULES, DesignRules
+from . import Arrangement
+
+
+def narrowest_width_mm(nodes: np.ndarray, approach_from: np.ndarray, steps: int = 180) -> float:
+    """The part's smallest width across the directions normal to the approach (mm)."""
+    a = np.asarray(approach_from, dtype=float)
+    a = a / np.linalg.norm(a)
+    u = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    t = np.linspace(0.0, np.pi, steps, endpoint=False)
+    dirs = np.outer(np.cos(t), u) + np.outer(np.sin(t), v)  # (steps, 3)
+    proj = np.asarray(nodes, dtype=float) @ dirs.T
+    return float(np.min(proj.max(axis=0) - proj.min(axis=0)))
+
+
+def warnings(arr: Arrangement, grasp: str, approach_from: np.ndarray | None, grip_force_n: float | None,
+             rules: DesignRules = RULES) -> list[str]:
+    """The plausibility warnings of a run (``approach_from`` None: no design, no stroke check)."""
+    out = []
+    cm, g = arr.contact, arr.gripper
+    if cm.mu > rules.plausible_mu_max:
+        source = "--mu" if cm.mu_source == "--mu" else f"the materials table ({cm.mu_source})"
+        out.append(f"friction coefficient {cm.mu:g} from {source} is above {rules.plausible_mu_max:g}, more than dry "
+                   f"finger/part pairs show (rubber on steel is about 0.6 to 1): the grasp ranking and the payload "
+                   f"check will be optimistic; check --mu")
+    size = float(np.max(arr.part.size_mm))
+    if size < rules.plausible_min_size_mm:
+        out.append(f"the part is only {size:.3g} mm across: check the STEP file's length units (was it exported in "
+                   f"metres or inches without a unit?)")
+    if approach_from is not None and grasp != GraspChoice.INTERNAL:
+        width = narrowest_width_mm(arr.cloud.mesh_nodes, approach_from)
+        opening = 2 * g.jaw.position_open_mm
+        if width > opening:
+            out.append(f"the part is at least {width:.1f} mm wide in every direction across the approach, more than "
+                       f"the {opening:g} mm the {g.name}'s jaws open: an external grasp has to find a narrower "
+                       f"section; try another --approach, --grasp internal or a gripper with a longer stroke")
+    if grip_force_n is not None:
+        top = g.grip_force_opening_max_n if grasp == GraspChoice.INTERNAL else g.grip_force_max_n
+        w = grip_force_warning(grip_force_n, g.grip_force_min_n, top, g.name)
+        out += [w] if w else []
+    return out
+
+
+def grip_force_warning(force_n: float, low_n: float, high_n: float, gripper: str) -> str | None:
+    """A --grip-force the gripper cannot set (below its minimum or above its maximum)."""
+    if low_n <= force_n <= high_n:
+        return None
+    side = f"below the {gripper}'s minimum of {low_n:g} N" if force_n < low_n else \
+        f"above the {gripper}'s maximum of {high_n:g} N"
+    return (f"--grip-force {force_n:g} N is {side}: the real gripper cannot set it, so the verification's "
+            f"figures do not carry over to it")
+
+
+__all__ = ["grip_force_warning", "narrowest_width_mm", "warnings"]
