@@ -12,10 +12,12 @@ import ast
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import PARTS, ROOT
 
@@ -23,6 +25,7 @@ MACRO = ROOT / "macros" / "GafdDesignFingers.FCMacro"
 BALL = PARTS / "ping_pong_ball.step"
 FREECADCMD = shutil.which("freecadcmd")
 FREECAD_GUI = shutil.which("freecad")
+XVFB_RUN = shutil.which("xvfb-run")
 BIN = Path(sys.executable).parent
 GAFD_CAD = shutil.which("gafd-cad", path=str(BIN)) or shutil.which("gafd-cad")
 PREFIX = "GafdDesignFingers:"
@@ -263,6 +266,12 @@ try:
                          visible=o.ViewObject.Visibility)
         objects.append(entry)
     result["objects"] = objects
+    # what the user sees: the selection, the view, and a screenshot of it
+    result["selection"] = [o.Label for o in Gui.Selection.getSelection()]
+    view = Gui.ActiveDocument.ActiveView
+    result["view_direction"] = list(view.getViewDirection())
+    result["transparency"] = {o.Label: o.ViewObject.Transparency for o in doc.Objects if o.TypeId == "Part::Feature"}
+    view.saveImage(os.environ["CHECK_SHOT"], 800, 600, "White")
 except Exception:
     result["error"] = traceback.format_exc()
 finally:
@@ -272,20 +281,48 @@ finally:
 '''
 
 
-@pytest.mark.skipif(FREECAD_GUI is None, reason="no FreeCAD GUI ('freecad') on PATH")
+def run_under_xvfb(cmd: list[str], env: dict, cwd: Path, timeout: float) -> subprocess.CompletedProcess:
+    """``cmd`` on a virtual X display of its own (xvfb-run picks a free one and stops its server
+    when ``cmd`` ends); on a timeout the whole process group goes, the X server with it."""
+    proc = subprocess.Popen([XVFB_RUN, "-a", "-s", "-screen 0 1280x1024x24", *cmd], env=env, cwd=cwd,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            errors="replace", start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def screenshot_regions(path: Path):
+    """The screenshot's pixels: (non-white fraction, part-coloured mask, finger-coloured mask).
+    The part is drawn orange (PART_RGB); the selected fingers in FreeCAD's selection green, or
+    in their own blue and teal."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    background = (r > 245) & (g > 245) & (b > 245)
+    part = (r > g + 15) & (g > b + 30)  # orange, lit or shaded
+    finger = ((g > r + 40) & (g >= b - 10)) | ((b > r + 60) & (b > g + 10))  # green / teal / blue
+    return float(np.mean(~background)), part, finger
+
+
+@pytest.mark.skipif(FREECAD_GUI is None or XVFB_RUN is None,
+                    reason="no FreeCAD GUI ('freecad') or no xvfb-run on PATH (Debian packages freecad, xvfb)")
 @needs_gafd
 def test_gui_mode_reports_errors_and_imports_the_result(tmp_path):
     driver = tmp_path / "drive_gui.FCMacro"
     driver.write_text(GUI_DRIVER)
-    result_file = tmp_path / "result.json"
+    result_file, shot = tmp_path / "result.json", tmp_path / "view.png"
     env = macro_env(tmp_path)
-    env.update(QT_QPA_PLATFORM="minimal", QTWEBENGINE_DISABLE_SANDBOX="1", CHECK_MACRO=str(MACRO),
-               CHECK_PART=str(BALL), CHECK_RESULT=str(result_file))
-    r = subprocess.run([FREECAD_GUI, str(driver)], env=env, cwd=tmp_path, stdin=subprocess.DEVNULL,
-                       capture_output=True, text=True, errors="replace", timeout=900)
-    if not result_file.exists():
-        pytest.skip(f"FreeCAD's GUI did not start without a display (exit code {r.returncode}): "
-                    f"{r.stderr.strip()[-300:]}")
+    env.pop("QT_QPA_PLATFORM", None)
+    env.update(QTWEBENGINE_DISABLE_SANDBOX="1", CHECK_MACRO=str(MACRO), CHECK_PART=str(BALL),
+               CHECK_RESULT=str(result_file), CHECK_SHOT=str(shot))
+    r = run_under_xvfb([FREECAD_GUI, str(driver)], env, tmp_path, timeout=900)
+    assert result_file.exists(), f"FreeCAD's GUI did not start under Xvfb (exit code {r.returncode}): {r.stderr[-600:]}"
     result = json.loads(result_file.read_text())
     assert "error" not in result, result.get("error")
 
@@ -319,3 +356,18 @@ def test_gui_mode_reports_errors_and_imports_the_result(tmp_path):
     assert posed == sorted(f"{n} (grasp pose)" for n in
                            ("workpiece", "finger_1", "finger_2", "jaw_1", "jaw_2", "housing"))
     assert "Traceback" not in r.stdout + r.stderr
+
+    # the view after the run: isometric, the gripper see-through, the new fingers selected
+    assert np.allclose(np.abs(result["view_direction"]), 1 / np.sqrt(3), atol=1e-3), result["view_direction"]
+    seen = result["transparency"]
+    assert all(seen[f"{n} (grasp pose)"] >= 50 for n in ("jaw_1", "jaw_2", "housing"))
+    assert all(seen[f"{n} (grasp pose)"] == 0 for n in ("workpiece", "finger_1", "finger_2"))
+    assert sorted(result["selection"]) == ["finger_1 (grasp pose)", "finger_2 (grasp pose)"]
+    assert [o["visible"] for o in loose] == [False, False]  # the loose fingers sit at the origin
+    # the screenshot shows the part with a finger on either side of it, filling the view
+    filled, part, finger = screenshot_regions(shot)
+    assert filled > 0.15, filled
+    assert part.sum() > 0.05 * part.size, part.sum()
+    cols = np.nonzero(part.any(axis=0))[0]
+    left, right = cols.min(), cols.max()
+    assert finger[:, :left].sum() > 0.005 * finger.size and finger[:, right + 1:].sum() > 0.005 * finger.size
