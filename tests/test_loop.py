@@ -108,3 +108,30 @@ def test_an_obstacle_inside_the_gap_is_a_clash(tmp_path, ball_run):
     assert clash["verdict"] == "clear" and clash["grasp_id"] != a0["grasp_id"]
     pair = next(p for p in clash["pairs"] if (p["a"], p["b"]) == ("finger_1", "obstacle_1"))
     assert pair["gap_mm"] == 1.0 and (pair["exact_distance_mm"] is None or pair["exact_distance_mm"] >= 1.0)
+
+
+def test_set_aside_names_each_rule_in_rank_order():
+    """Five ranked sets, the fourth designed: one the gripper cannot realise, one that clashed,
+    one the grip force cannot hold; the fifth (below the design) is not listed."""
+    from gafd_cad.design import aside
+    from gafd_cad.grasp.ranking import RankedSet
+    from gafd_cad.kinds import GraspType
+
+    ext, inn = GraspType.EXTERNAL, GraspType.INTERNAL
+    ranked = [RankedSet(1, 10, (0, 1), 0.9, ext), RankedSet(2, 11, (2, 3), 0.8, ext),
+              RankedSet(3, 12, (4, 5), 0.7, inn), RankedSet(4, 13, (6, 7), 0.6, ext),
+              RankedSet(5, 14, (8, 9), 0.5, ext)]
+    screened = ["closing axis 40.0 deg out of the plane", None, None, None, None]
+    attempts = [loop.Attempt("GS-11", 1, 0.8, Outcome.CLASH, "finger_1 vs housing: 3 mm3 at grasp pose"),
+                loop.Attempt("GS-13", 2, 0.6, Outcome.DESIGNED, "clear")]
+    payload = {(inn, 2): "it needs 90 N of opening force, more than 60 N"}
+    out = aside.set_aside(ranked, screened, "GS-13", attempts, payload)
+    assert [(s.grasp_id, s.rank, s.rule) for s in out] == [("GS-10", 1, aside.GRIPPER), ("GS-11", 2, aside.ATTEMPT),
+                                                           ("GS-12", 3, aside.PAYLOAD)]
+    assert "closing axis 40.0 deg" in out[0].reason and "clash: finger_1 vs housing" in out[1].reason
+    assert "90 N of opening force" in out[2].reason
+    # nothing designed: every ranked set is listed, the untried one as such
+    none = aside.set_aside(ranked, screened, None, attempts[:1], payload)
+    assert [s.rule for s in none] == [aside.GRIPPER, aside.ATTEMPT, aside.PAYLOAD, aside.NOT_TRIED, aside.NOT_TRIED]
+    lines = aside.summary_lines(none, shown=2)
+    assert len(lines) == 3 and lines[2] == "and 3 more (1 payload, 2 not tried; report.json set_aside lists them)"
