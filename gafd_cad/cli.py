@@ -216,6 +216,12 @@ class _Bars:
         return update
 
 
+def _warn(warnings) -> None:
+    """A finished run's warnings, one line each on stderr (a failed run's one line is its error)."""
+    for w in warnings:
+        logging.getLogger("gafd_cad").warning("warning: %s", w)
+
+
 def _setup_logging(verbose: bool, quiet: bool) -> None:
     level = logging.INFO if verbose else (logging.ERROR if quiet else logging.WARNING)
     handler = logging.StreamHandler(sys.stderr)
@@ -305,6 +311,7 @@ def _main(argv: list[str]) -> int:
     def work() -> int:
         with supervise.Deadline(args.timeout, watchdog=not supervised):
             result = pipeline.run(opts, progress=_Bars(show))
+        _warn(result.report.get("warnings", []))
         if args.json:
             print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
         elif not args.quiet:

@@ -74,8 +74,6 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     setup = _setup(opts, arr) if designing else None
     warnings = plausible.warnings(arr, opts.grasp, setup.approach_from if setup is not None else None,
                                   opts.grip_force_n if opts.verify and designing else None)
-    for w in warnings:
-        log.warning("warning: %s", w)
     mask = None
     if designing and opts.method in (Method.GAFD, Method.PADS):
         def mask(combos: np.ndarray) -> np.ndarray:
@@ -226,7 +224,9 @@ def _setup(opts: Options, arr: Arrangement) -> pose.Setup:
         approach = pose.parse_direction(opts.approach)
     except ValueError as e:
         raise UsageError(f"--approach: {e}") from None
-    return pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm)
+    g = arr.gripper
+    span = 2.0 * (g.jaw.position_open_mm + g.plate_thickness_mm)  # design.layout's rule for external grasps
+    return pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm, span)
 
 
 def _offered(opts: Options, arr: Arrangement, syn: Synthesis, sample_idx: np.ndarray, setup: pose.Setup,

@@ -149,24 +149,46 @@ def test_mu_5_warns_on_stderr_and_in_the_report(tmp_path):
 
 
 def test_a_part_wider_than_the_opening_and_an_impossible_grip_force_warn(tmp_path):
-    """A 60 x 50 mm plate for a gripper that opens 40 mm: the warning comes before the design
-    loop's own verdict; a --grip-force below the template's minimum warns too."""
+    """A 120 x 110 mm plate with a 24 mm boss, for the Robotiq 2F-85 whose fingers span 97 mm
+    (jaws open 85 mm, 6 mm plates): the run warns that an external grasp must find a narrower
+    section, and finds one on the boss (the screen drops the sets wider than the span); a
+    --grip-force below the template's minimum warns too."""
     from gafd_cad.occ import build, step
 
-    plate = tmp_path / "plate.step"
-    step.write_step([step.Component("plate", build.box(np.array([0.0, 0, 0]), np.array([60.0, 50, 8])))], plate)
-    r = run_cli(plate, "schunk_pgn_plus_p_80", "-o", tmp_path / "p", "--points", "40", "--grip-force", "5",
-                "--no-verify")
-    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("gafd-cad: warning: ")]
-    assert any("at least 50.0 mm wide in every direction across the approach, more than the 40 mm" in w
-               for w in warned), r.stderr
-    assert not any("grip-force" in w for w in warned)  # --no-verify: the grip force is not used
-    assert r.returncode in (6, 7) and "Traceback" not in r.stderr
+    part = tmp_path / "boss_plate.step"
+    solid = build.fuse(build.box(np.array([-60.0, -55, 0]), np.array([60.0, 55, 6])),
+                       build.box(np.array([-12.0, -12, 6]), np.array([12.0, 12, 36])))
+    step.write_step([step.Component("boss_plate", solid)], part)
+    r = run_cli(part, "-o", tmp_path / "p", "--points", "300", "--grip-force", "5", "--no-verify", "--no-html")
+    assert r.returncode == 0, r.stderr
+    warned = [ln.removeprefix("gafd-cad: warning: ") for ln in r.stderr.splitlines()]
+    assert len(warned) == 1 and warned[0].startswith(
+        "the part is at least 110.0 mm wide in every direction across the approach, more than the 97 mm the "
+        "Robotiq 2F-85's fingers can span (jaws open 85 mm, each finger reaching 6 mm past its jaw)"), r.stderr
+    rep = json.loads((tmp_path / "p" / "report.json").read_text())
+    assert rep["warnings"] == warned  # --no-verify: the grip force is not used, so not judged
+    assert rep["clash"]["verdict"] == "clear"
+    params = yaml.safe_load((tmp_path / "p" / "params.yaml").read_text())
+    contacts = np.array([c["position_mm"] for c in params["grasp"]["contacts"]])
+    assert np.all(np.abs(contacts[:, :2]) <= 12.0 + 1e-6) and np.all(contacts[:, 2] > 6.0)  # on the boss
+    wide = [a for a in rep["set_aside"] if "along the closing axis, more than the 97 mm" in a["reason"]]
+    assert wide and all(a["rule"] == "gripper" for a in wide)
     r = run_cli(BALL, "-o", tmp_path / "g", "--grip-force", "5", "--trials", "0", "--no-html")
     assert r.returncode == 0, r.stderr
     assert "gafd-cad: warning: --grip-force 5 N is below the Robotiq 2F-85's minimum of 20 N" in r.stderr
     rep = json.loads((tmp_path / "g" / "report.json").read_text())
     assert any(w.startswith("--grip-force 5 N is below") for w in rep["warnings"])
+
+
+def test_grasp_only_warns_of_a_part_over_the_payload(tmp_path):
+    g = yaml.safe_load((ROOT / "templates" / "grippers" / "robotiq_2f85.yaml").read_text())
+    g["max_payload_kg"] = 0.001  # the ball weighs 2 g
+    (tmp_path / "weak.yaml").write_text(yaml.safe_dump(g))
+    r = run_cli(BALL, tmp_path / "weak.yaml", "-o", tmp_path / "o", "--grasp-only", "--points", "30")
+    assert r.returncode == 0, r.stderr
+    assert "gafd-cad: warning: the part weighs 0.00205 kg, more than the 0.001 kg payload" in r.stderr
+    r = run_cli(BALL, tmp_path / "weak.yaml", "-o", tmp_path / "o2", "--points", "30")
+    one_line_error(r, 8, r"more than the 0.001 kg payload", tmp_path / "o2")  # a design run refuses it
 
 
 def test_narrowest_width_of_a_turned_bar():

@@ -103,3 +103,24 @@ def test_screen_agrees_with_place_on_random_pairs():
             assert placed != "ok" and "closing axis" not in placed
         else:
             assert "closing axis" not in placed and "faces away" not in placed
+
+
+def test_screen_drops_external_sets_wider_than_the_fingers_span():
+    """Pairs across x from above (+z), the span limit 97 mm: 105 mm apart is set aside (code 3)
+    for an external grasp and kept for an internal one; 90 mm is kept; a 3-contact set is judged
+    by its split's extent along the closing axis; place() says the same with the set's figure."""
+    from gafd_cad.design import pose as P
+
+    setup = P.Setup(np.array([0.0, 0, 1]), 0.0, 97.0)
+    pts = np.array([[-55.0, 0, 10], [50.0, 0, 10], [-45.0, 0, 10], [45.0, 0, 10], [45.0, 5, 10], [45.0, -5, 10]])
+    inward_ext = np.array([[1.0, 0, 0], [-1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]])
+    pairs, triples = np.array([[0, 1], [2, 3]]), np.array([[2, 4, 5], [0, 4, 5]])
+    assert P.screen(pts, inward_ext, pairs, setup).tolist() == [3, 0]
+    assert P.screen(pts, inward_ext, triples, setup).tolist() == [0, 3]
+    assert P.screen(pts, -inward_ext, pairs, setup).tolist() == [0, 0]  # internal: the fingers open apart
+    unlimited = P.Setup(setup.approach_from, 0.0)
+    assert P.screen(pts, inward_ext, pairs, unlimited).tolist() == [0, 0]
+    assert P.screen(pts, inward_ext, triples, unlimited).tolist() == [0, 0]
+    with pytest.raises(P.Infeasible, match=r"105.0 mm apart along the closing axis, more than the 97 mm"):
+        P.place(pts[[0, 1]], inward_ext[[0, 1]], "external", setup)
+    assert "more than 97 mm apart along the closing axis" in P.screen_reason(3, max_span_mm=97.0)

@@ -1,9 +1,9 @@
 """Plausibility warnings: inputs that gafd-cad accepts but that are probably a mistake.
 
 Each is one line for stderr and report.json's ``warnings``: a friction coefficient no dry
-material pair reaches, a part too small to be in mm or too wide for the gripper to open around
-it, a grip force outside what the gripper can set.  Refusals (a part heavier than the payload,
-a bad file) are errors elsewhere; these only warn.
+material pair reaches, a part too small to be in mm, too wide for the gripper to open around it
+or (with ``--grasp-only``, where no design refuses it) heavier than the payload, a grip force
+outside what the gripper can set.  These only warn; refusals are errors elsewhere.
 """
 
 from __future__ import annotations
@@ -38,17 +38,23 @@ def warnings(arr: Arrangement, grasp: str, approach_from: np.ndarray | None, gri
         out.append(f"friction coefficient {cm.mu:g} from {source} is above {rules.plausible_mu_max:g}, more than dry "
                    f"finger/part pairs show (rubber on steel is about 0.6 to 1): the grasp ranking and the payload "
                    f"check will be optimistic; check --mu")
+    if arr.mass_g / 1000.0 > g.max_payload_kg:  # a design run refuses it (exit 8); --grasp-only warns
+        out.append(f"the part weighs {arr.mass_g / 1000:.3g} kg, more than the {g.max_payload_kg:g} kg payload of the "
+                   f"{g.name}: a design would be refused; choose a larger gripper")
     size = float(np.max(arr.part.size_mm))
     if size < rules.plausible_min_size_mm:
         out.append(f"the part is only {size:.3g} mm across: check the STEP file's length units (was it exported in "
                    f"metres or inches without a unit?)")
     if approach_from is not None and grasp != GraspChoice.INTERNAL:
         width = narrowest_width_mm(arr.cloud.mesh_nodes, approach_from)
-        opening = 2 * g.jaw.position_open_mm
-        if width > opening:
+        # the design's own rule (design.layout): a finger reaches its plate's thickness past its jaw
+        span = 2 * (g.jaw.position_open_mm + g.plate_thickness_mm)
+        if width > span:
             out.append(f"the part is at least {width:.1f} mm wide in every direction across the approach, more than "
-                       f"the {opening:g} mm the {g.name}'s jaws open: an external grasp has to find a narrower "
-                       f"section; try another --approach, --grasp internal or a gripper with a longer stroke")
+                       f"the {span:g} mm the {g.name}'s fingers can span (jaws open {2 * g.jaw.position_open_mm:g} "
+                       f"mm, each finger reaching {g.plate_thickness_mm:g} mm past its jaw): an external grasp has to "
+                       f"find a narrower section; try another --approach, --grasp internal or a gripper with a "
+                       f"longer stroke")
     if grip_force_n is not None:
         top = g.grip_force_opening_max_n if grasp == GraspChoice.INTERNAL else g.grip_force_max_n
         w = grip_force_warning(grip_force_n, g.grip_force_min_n, top, g.name)

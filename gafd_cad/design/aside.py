@@ -52,7 +52,7 @@ def realisable(ranked: Sequence[RankedSet], points: np.ndarray, inward: np.ndarr
             continue
         try:
             place(points[idx], inward[idx], r.type, setup, tol, rules)
-            out.append(screen_reason(c, tol, rules))
+            out.append(screen_reason(c, tol, rules, setup.max_span_mm))
         except Infeasible as e:
             out.append(str(e))
     return out

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..grasp.sets import grasp_types
 from ..kinds import GraspType
 from ..tolerances import RULES, TOL, DesignRules, Tolerances
 
@@ -52,13 +53,17 @@ class Setup:
 
     approach_from: np.ndarray  # unit vector, W: the side the gripper comes from (+z: from above)
     table_height_mm: float  # the table plane's position along approach_from (W)
+    #: the widest an external grasp's contacts may lie apart along the closing axis (the jaws open
+    #: plus each finger's reach past its jaw, the layout's rule); None: not screened
+    max_span_mm: float | None = None
 
 
-def default_setup(nodes_W: np.ndarray, approach_from: np.ndarray, table_height_mm: float | None = None) -> Setup:
+def default_setup(nodes_W: np.ndarray, approach_from: np.ndarray, table_height_mm: float | None = None,
+                  max_span_mm: float | None = None) -> Setup:
     a = np.asarray(approach_from, dtype=float)
     a = a / np.linalg.norm(a)
     h = float(np.min(nodes_W @ a)) if table_height_mm is None else float(table_height_mm)
-    return Setup(a, h)
+    return Setup(a, h, max_span_mm)
 
 
 @dataclass(frozen=True)
@@ -113,7 +118,16 @@ def _undercut_ok(inward: np.ndarray, approach_from: np.ndarray, rules: DesignRul
 SCREEN_REASONS = {
     1: "its closing axis is more than {tilt:g} deg out of the plane normal to the approach",
     2: "a contact sits on a surface facing away from the approach by more than {undercut:g} deg",
+    3: "its contacts lie more than {span:g} mm apart along the closing axis, wider than the fingers can span",
 }
+
+
+def _span(P: np.ndarray, d: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The contacts' extent (s,) along the closing axis ``d`` (s, 3) flattened normal to ``a``."""
+    flat = d - (d @ a)[:, None] * a
+    x = flat / np.maximum(np.linalg.norm(flat, axis=1), 1e-12)[:, None]
+    proj = np.einsum("skd,sd->sk", P, x)
+    return proj.max(axis=1) - proj.min(axis=1)
 
 
 def screen(points: np.ndarray, inward: np.ndarray, combos: np.ndarray, setup: Setup, tol: Tolerances = TOL,
@@ -130,14 +144,24 @@ def screen(points: np.ndarray, inward: np.ndarray, combos: np.ndarray, setup: Se
     else:
         axes = [P[:, k] - 0.5 * (P[:, (k + 1) % 3] + P[:, (k + 2) % 3]) for k in range(3)]
     axis = np.zeros(len(combos), dtype=bool)
+    spans = np.zeros(len(combos), dtype=bool)
+    external = np.ones(len(combos), dtype=bool)
+    if setup.max_span_mm is not None:
+        external = grasp_types(points, inward, combos) != GraspType.INTERNAL
     for d in axes:  # some split of the contacts between the jaws
-        axis |= _axis_ok(d, a, tol)
+        ok = _axis_ok(d, a, tol)
+        axis |= ok
+        if setup.max_span_mm is None:
+            spans |= ok
+        else:
+            spans |= ok & (~external | (_span(P, d, a) <= setup.max_span_mm))
     under = np.all(_undercut_ok(inward[combos], a, rules), axis=1)
-    return np.where(~axis, 1, np.where(~under, 2, 0))
+    return np.where(~axis, 1, np.where(~spans, 3, np.where(~under, 2, 0)))
 
 
-def screen_reason(code: int, tol: Tolerances = TOL, rules: DesignRules = RULES) -> str:
-    return SCREEN_REASONS[int(code)].format(tilt=tol.approach_perp_deg, undercut=rules.undercut_deg)
+def screen_reason(code: int, tol: Tolerances = TOL, rules: DesignRules = RULES, max_span_mm: float | None = None) -> str:
+    return SCREEN_REASONS[int(code)].format(tilt=tol.approach_perp_deg, undercut=rules.undercut_deg,
+                                            span=max_span_mm if max_span_mm is not None else float("nan"))
 
 
 def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Setup,
@@ -173,6 +197,10 @@ def place(points_W: np.ndarray, inward_W: np.ndarray, grasp_type: str, setup: Se
                              f"(limit {tol.approach_perp_deg:g} deg)")
         raise Infeasible(reason)
     left, right, x, tilt, push = best
+    span = float(np.ptp(P @ x))
+    if setup.max_span_mm is not None and grasp_type != GraspType.INTERNAL and span > setup.max_span_mm:
+        raise Infeasible(f"the contacts are {span:.1f} mm apart along the closing axis, more than the "
+                         f"{setup.max_span_mm:g} mm the fingers can span")
     if min(push) < rules.min_push_cos:
         raise Infeasible("a contact's force is nearly perpendicular to the jaw motion "
                          f"(cosine {min(push):.2f}); the jaw cannot press it")

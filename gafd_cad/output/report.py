@@ -204,7 +204,5 @@ def summary(report: dict) -> str:
         from ..verify.outputs import lines as verify_lines
 
         lines += verify_lines(report["verification"])
-    for w in report.get("warnings", []):
-        lines.append(f"warning   {w}")
     lines.append(f"output    {report['output']}")
     return "\n".join(lines)

@@ -71,10 +71,11 @@ def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progr
     if opts.grip_force_n is not None:
         w = grip_force_warning(opts.grip_force_n, inp.grip_force_min_n, inp.grip_force_max_n, inp.gripper_name)
         if w:
-            log.warning("warning: %s", w)
             warnings.append(w)
     v = verify(inp, opts, progress, scene=scene[0] if scene else None)
     write_into(out, v, v.spec, v.summary["grip_force_n"], warnings)
+    for w in warnings:  # once the run is through: a failed run's one line is its error
+        log.warning("warning: %s", w)
     return v
 
 
