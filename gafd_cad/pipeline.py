@@ -235,6 +235,17 @@ def _offered(opts: Options, arr: Arrangement, syn: Synthesis, sample_idx: np.nda
     if opts.method == Method.ENVELOPE:
         return envelope.candidates(arr.cloud.mesh_nodes, setup, count=opts.max_attempts)
     offered = list(candidates(syn.feasible, sample_idx, arr.cloud))
+    if not offered and syn.ranked and setup.max_span_mm is not None:
+        combos = np.array([r.samples for r in syn.ranked])
+        codes = pose.screen(arr.cloud.points[sample_idx], -arr.cloud.normals[sample_idx], combos, setup, tol)
+        wide = int(np.count_nonzero(codes == 3))
+        if wide and wide >= np.count_nonzero(codes == 2):  # the sets that fit the approach are too wide
+            g = arr.gripper
+            raise NoFeasibleDesign(
+                f"{wide} of the {len(codes)} best force-closure sets lie wider along the closing axis than the "
+                f"{setup.max_span_mm:g} mm the {g.name}'s fingers can span (jaws open {2 * g.jaw.position_open_mm:g} mm), "
+                f"and no set fits the approach {opts.approach}; try a gripper with a longer stroke, another "
+                f"--approach or --grasp internal")
     if not offered:
         raise NoForceClosure(f"no force-closure grasp has its closing axis within {tol.approach_perp_deg:g} deg of the "
                              f"plane normal to the approach {opts.approach}, with no contact on a surface facing away "

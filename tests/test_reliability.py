@@ -100,8 +100,10 @@ def test_inch_file_is_converted_and_reported(tmp_path):
 def test_part_wider_than_the_stroke(tmp_path):
     path = _scaled_cube(tmp_path / "wide.step", 150.0)  # a 150 mm cube, 85 mm of opening
     out = tmp_path / "o"
+    # the screen sets aside every set wider than the fingers span before any design is tried
     one_line_error(run_cli(path, "-o", out, "--max-attempts", "5", "--no-verify"), 7,
-                   r"none of the 5 best grasp sets .*(stroke|long).*; try a gripper", out)
+                   r"best force-closure sets lie wider along the closing axis than the 97 mm the Robotiq 2F-85's "
+                   r"fingers can span .*; try a gripper with a longer stroke", out)
 
 
 def test_tens_of_thousands_of_faces_are_refused_early(tmp_path):
