@@ -19,8 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from .arrange import Arrangement, arrange
-from .arrange import plausible
+from .arrange import Arrangement, arrange, plausible
 from .arrange.sample import select_points
 from .design import aside, envelope, loop, payload, pose
 from .design.loop import Attempt, Design
@@ -224,9 +223,7 @@ def _setup(opts: Options, arr: Arrangement) -> pose.Setup:
         approach = pose.parse_direction(opts.approach)
     except ValueError as e:
         raise UsageError(f"--approach: {e}") from None
-    g = arr.gripper
-    span = 2.0 * (g.jaw.position_open_mm + g.plate_thickness_mm)  # design.layout's rule for external grasps
-    return pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm, span)
+    return pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm, arr.gripper.max_span_mm)
 
 
 def _offered(opts: Options, arr: Arrangement, syn: Synthesis, sample_idx: np.ndarray, setup: pose.Setup,

@@ -81,6 +81,12 @@ class Gripper:
     mass_kg: float | None = None
     unverified: tuple[str, ...] = field(default_factory=tuple)
 
+    @property
+    def max_span_mm(self) -> float:
+        """The widest an external grasp's contacts may lie apart along the closing axis: the jaws
+        fully open, and each finger reaching its plate's thickness past its jaw."""
+        return 2.0 * (self.jaw.position_open_mm + self.plate_thickness_mm)
+
 
 
 def resolve_gripper_path(spec: str | Path | None) -> Path:

@@ -47,8 +47,7 @@ def warnings(arr: Arrangement, grasp: str, approach_from: np.ndarray | None, gri
                    f"metres or inches without a unit?)")
     if approach_from is not None and grasp != GraspChoice.INTERNAL:
         width = narrowest_width_mm(arr.cloud.mesh_nodes, approach_from)
-        # the design's own rule (design.layout): a finger reaches its plate's thickness past its jaw
-        span = 2 * (g.jaw.position_open_mm + g.plate_thickness_mm)
+        span = g.max_span_mm
         if width > span:
             out.append(f"the part is at least {width:.1f} mm wide in every direction across the approach, more than "
                        f"the {span:g} mm the {g.name}'s fingers can span (jaws open {2 * g.jaw.position_open_mm:g} "

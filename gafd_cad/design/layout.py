@@ -195,8 +195,7 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
     # ---- jaw position at the grasp: straight fingers when the stroke allows
     if ext:
         span = float(np.ptp(pose.contacts_C[:, 0]))
-        open_span = 2.0 * (jaw.position_open_mm + t_p)
-        if span > open_span:
+        if span > gripper.max_span_mm:
             raise Infeasible(f"the contacts are {span:.1f} mm apart, wider than the {2 * jaw.position_open_mm:g} mm the "
                              f"jaws open (the fingers may reach {t_p:g} mm past each jaw): the stroke is too short")
     delta = max(p.delta for p in plans.values())
