@@ -4,8 +4,9 @@ design metrics (contact patches) and the clash check (mesh against mesh).
 - Mesh against mesh: python-fcl, a BVH of each mesh's triangles (collision and distance).
   fcl sees surfaces only: a body wholly inside another touches none of its triangles, hence
 - containment: the generalised winding number (robust on meshes with small gaps), and
-- points against a mesh: exact point-to-triangle distances, vectorised in numpy over the
-  triangles a KD-tree of points spread over them puts within reach.
+- points against a mesh: exact point-to-triangle distances, vectorised in numpy over every
+  pair for a few points on a small mesh, else over the triangles a KD-tree of points spread
+  over them puts within reach.
 
 Arrays: vertices (n, 3) float64 mm, triangles (m, 3) int, counter-clockwise seen from outside.
 """
@@ -19,6 +20,10 @@ from scipy.spatial import cKDTree
 
 #: the KD-tree's points lie this many to the mesh's diagonal apart on each triangle
 SPACING_DIVISIONS = 200
+#: up to this many point-triangle pairs, :meth:`MeshQuery.distances` measures every pair: the
+#: tree of a small mesh of large triangles (a cell of the collision geometry) holds up to
+#: SPACING_DIVISIONS ** 2 / 2 points a triangle, far more work than the pairs themselves
+BRUTE_PAIRS = 400_000
 
 
 class MeshQuery:
@@ -62,6 +67,13 @@ class MeshQuery:
         out = np.full(len(points), np.inf)
         if len(points) == 0 or len(self.triangles) == 0:
             return out
+        m = len(self.triangles)
+        if self._tree is None and len(points) * m <= BRUTE_PAIRS:
+            corners = self.vertices[self.triangles]
+            d = point_triangle_distance(np.repeat(points, m, axis=0), np.tile(corners, (len(points), 1, 1)))
+            out = d.reshape(len(points), m).min(axis=1)
+            out[out >= upper] = np.inf
+            return out
         tree = self._kd()
         # the surface's nearest point is within spacing of a tree point: the nearest tree point
         # bounds the distance, and no triangle nearer than that has its points farther away
@@ -74,7 +86,6 @@ class MeshQuery:
         if counts.sum() == 0:
             return out
         hits = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
-        m = len(self.triangles)
         key = np.unique(np.repeat(np.arange(len(points), dtype=np.int64), counts) * m + self._owner[hits])
         pi, ti = key // m, key % m
         d = point_triangle_distance(points[pi], self._corners[ti])

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import PARTS
 
+from gafd_cad import meshquery
 from gafd_cad.meshquery import MeshQuery, point_triangle_distance
 from gafd_cad.occ import build, mesh
 
@@ -43,6 +44,25 @@ def test_distances_to_a_box_are_exact_and_bounded(box_query):
         if np.isfinite(di) and outside[np.where((pts == p).all(axis=1))[0][0]] > 0.01:
             probe.setTranslation(p)
             assert fcl.distance(probe, obj, fcl.DistanceRequest(), fcl.DistanceResult()) + 1e-6 == pytest.approx(di, abs=1e-6)
+
+
+@pytest.mark.parametrize("path", ["pairs", "tree"])
+def test_both_distance_paths_are_exact_on_a_box(path):
+    """Few points on a small mesh are measured against every triangle, others through the
+    KD-tree; both give the exact distances (and the same ``inf`` beyond the bound)."""
+    V, F = mesh.shape_mesh(build.box([0, 0, 0], [10, 20, 30]), 0.1)
+    q = MeshQuery(V, F)
+    if path == "tree":
+        q._kd()  # a tree built once is used for every later query
+    pts = np.random.default_rng(2).uniform(-5, 35, size=(400, 3))
+    assert len(pts) * len(F) <= meshquery.BRUTE_PAIRS
+    d = q.distances(pts, 4.0)
+    clip = np.clip(pts, [0, 0, 0], [10, 20, 30])
+    outside = np.linalg.norm(pts - clip, axis=1)
+    inner = np.min(np.abs(np.column_stack([pts, [10, 20, 30] - pts])), axis=1)
+    exact = np.where(outside > 0, outside, inner)
+    assert np.allclose(d[exact < 4.0], exact[exact < 4.0], atol=1e-9)
+    assert np.all(np.isinf(d[exact > 4.0 + 1e-9]))
 
 
 def test_containment_by_winding_number(box_query):
