@@ -271,21 +271,20 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
     """Hull vertices of the solid's pieces in an octree of boxes: a full box is kept as it is, a
     piece whose hull stays within the error of it (``error_mm`` where its box meets a region,
     ``coarse_error_mm`` elsewhere) is kept as its hull, others are split, down to ``min_cell_mm``.
+    A piece is split by its cell's mid-planes in one OpenCascade operation (the splitter), each
+    resulting solid going on in the child cell that holds it.
     Returns the pieces and the largest bulge of a kept hull over its piece (mm)."""
-    from ..occ import build, mesh, topo
+    from ..occ import mesh, topo
 
     out, worst = [], 0.0
     solids = topo.subshapes(solid, "solid")
     if not solids:
         return out, worst
     lo0, hi0 = topo.bbox(solid)
-    stack = [(solid, lo0 - 1e-3, hi0 + 1e-3)]
+    stack = [(s, lo0 - 1e-3, hi0 + 1e-3) for s in solids]
     while stack:
-        parent, lo, hi = stack.pop()
+        piece, lo, hi = stack.pop()
         size = hi - lo
-        piece = build.common(parent, build.box(lo, hi))
-        if topo.count(piece, "solid") == 0:
-            continue
         vol = topo.volume_props(piece)[0]
         if vol <= 1e-9 * float(np.prod(size)):
             continue
@@ -305,14 +304,40 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
             continue
         # halve the longest side (and any side within a factor 1.5 of it)
         split &= size >= size.max() / 1.5
-        cuts = [np.array([lo[a], (lo[a] + hi[a]) / 2, hi[a]]) if split[a] else np.array([lo[a], hi[a]]) for a in range(3)]
-        for i in range(len(cuts[0]) - 1):
-            for j in range(len(cuts[1]) - 1):
-                for k in range(len(cuts[2]) - 1):
-                    clo = np.array([cuts[0][i], cuts[1][j], cuts[2][k]])
-                    chi = np.array([cuts[0][i + 1], cuts[1][j + 1], cuts[2][k + 1]])
-                    stack.append((piece, clo, chi))
+        stack += _split_cell(piece, lo, hi, split)
     return out, worst
+
+
+def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> list:
+    """``piece`` (inside the box lo-hi) cut at the box's mid-planes along the ``split`` axes:
+    (solid, child lo, child hi) for each solid of the cut, in the child box holding its centre."""
+    from ..occ import OCC_ERRORS, build, topo
+
+    mid = (lo + hi) / 2
+    planes = [(mid, np.eye(3)[a]) for a in range(3) if split[a]]
+    try:
+        parts = build.split_by_planes(piece, planes)
+    except OCC_ERRORS:
+        parts = None
+    out = []
+    if parts is not None:
+        for q in parts:
+            c = topo.volume_props(q)[1]
+            above = np.asarray(c) > mid
+            clo = np.where(split & above, mid, lo)
+            chi = np.where(split & ~above, mid, hi)
+            out.append((q, clo, chi))
+        return out
+    # the splitter failed: a common with each child box
+    cuts = [np.array([lo[a], mid[a], hi[a]]) if split[a] else np.array([lo[a], hi[a]]) for a in range(3)]
+    for i in range(len(cuts[0]) - 1):
+        for j in range(len(cuts[1]) - 1):
+            for k in range(len(cuts[2]) - 1):
+                clo = np.array([cuts[0][i], cuts[1][j], cuts[2][k]])
+                chi = np.array([cuts[0][i + 1], cuts[1][j + 1], cuts[2][k + 1]])
+                q = build.common(piece, build.box(clo, chi))
+                out += [(s, clo, chi) for s in topo.subshapes(q, "solid")]
+    return out
 
 
 def _hull(V: np.ndarray) -> np.ndarray:
