@@ -18,6 +18,7 @@ Every error is measured, not assumed.  Results are cached by content hash (XDG c
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import logging
 import os
@@ -319,24 +320,14 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
         parts = build.split_by_planes(piece, planes)
     except OCC_ERRORS:
         parts = None
-    out = []
     if parts is not None:
-        for q in parts:
-            c = topo.volume_props(q)[1]
-            above = np.asarray(c) > mid
-            clo = np.where(split & above, mid, lo)
-            chi = np.where(split & ~above, mid, hi)
-            out.append((q, clo, chi))
-        return out
-    # the splitter failed: a common with each child box
-    cuts = [np.array([lo[a], mid[a], hi[a]]) if split[a] else np.array([lo[a], hi[a]]) for a in range(3)]
-    for i in range(len(cuts[0]) - 1):
-        for j in range(len(cuts[1]) - 1):
-            for k in range(len(cuts[2]) - 1):
-                clo = np.array([cuts[0][i], cuts[1][j], cuts[2][k]])
-                chi = np.array([cuts[0][i + 1], cuts[1][j + 1], cuts[2][k + 1]])
-                q = build.common(piece, build.box(clo, chi))
-                out += [(s, clo, chi) for s in topo.subshapes(q, "solid")]
+        above = [np.asarray(topo.volume_props(q)[1]) > mid for q in parts]
+        return [(q, np.where(split & up, mid, lo), np.where(split & ~up, mid, hi)) for q, up in zip(parts, above)]
+    out = []  # the splitter failed: a common with each child box
+    for up in itertools.product(*[(False, True) if split[a] else (False,) for a in range(3)]):
+        up = np.array(up)
+        clo, chi = np.where(split & up, mid, lo), np.where(split & ~up, mid, hi)
+        out += [(q, clo, chi) for q in topo.subshapes(build.common(piece, build.box(clo, chi)), "solid")]
     return out
 
 
