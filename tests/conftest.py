@@ -3,9 +3,11 @@ shipped parts that several test modules read."""
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -53,19 +55,33 @@ def own_cache(tmp_path_factory):
         os.environ["XDG_CACHE_HOME"] = old
 
 
+def _shared_run(tmp_path_factory, name: str, *args) -> tuple[Path, dict, subprocess.CompletedProcess]:
+    """One CLI run for the whole test session, shared by the xdist workers: the first worker to
+    ask runs it under a file lock in the session's common temporary folder, the others wait for it
+    and read the same folder (a session fixture is otherwise made once per worker). Tests treat
+    the folder as read-only (they copy it to change it)."""
+    root = tmp_path_factory.getbasetemp().parent  # common to every worker of this session
+    out, done = root / f"shared-{name}" / "out", root / f"shared-{name}.json"
+    with open(root / f"shared-{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.is_file():
+            shutil.rmtree(out, ignore_errors=True)
+            r = run_cli(*args, "-o", out)
+            done.write_text(json.dumps({"args": r.args, "returncode": r.returncode, "stdout": r.stdout,
+                                        "stderr": r.stderr}))
+        rec = json.loads(done.read_text())
+    r = subprocess.CompletedProcess(rec["args"], rec["returncode"], rec["stdout"], rec["stderr"])
+    assert r.returncode == 0, r.stderr
+    return out, json.loads((out / "report.json").read_text()), r
+
+
 @pytest.fixture(scope="session")
 def ball_run(tmp_path_factory):
     """``gafd-cad parts/ping_pong_ball.step`` with the default gripper (the README's main job)."""
-    out = tmp_path_factory.mktemp("ball") / "out"
-    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out)
-    assert r.returncode == 0, r.stderr
-    return out, json.loads((out / "report.json").read_text()), r
+    return _shared_run(tmp_path_factory, "ball", PARTS / "ping_pong_ball.step")
 
 
 @pytest.fixture(scope="session")
 def cap_run(tmp_path_factory):
     """``gafd-cad parts/emergency_lamp_cap.step --grasp internal``."""
-    out = tmp_path_factory.mktemp("cap") / "out"
-    r = run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", out)
-    assert r.returncode == 0, r.stderr
-    return out, json.loads((out / "report.json").read_text()), r
+    return _shared_run(tmp_path_factory, "cap", PARTS / "emergency_lamp_cap.step", "--grasp", "internal")

@@ -15,11 +15,16 @@ import shutil
 import signal
 import subprocess
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import PARTS, ROOT
+
+from gafd_cad.options import Options
+
+TRIALS_DEFAULT = next(f.default for f in fields(Options) if f.name == "trials")
 
 MACRO = ROOT / "macros" / "GafdDesignFingers.FCMacro"
 BALL = PARTS / "ping_pong_ball.step"
@@ -239,9 +244,13 @@ try:
         elif isinstance(w, QtGui.QDialog):
             combos = w.findChildren(QtGui.QComboBox)
             result["dialogs"].append([[c.itemText(i) for i in range(c.count())] for c in combos])
+            spins = w.findChildren(QtGui.QSpinBox)
+            result.setdefault("trials_offered", []).extend(s.value() for s in spins)
             choice = grippers.pop(0) if grippers else ""
             if choice:
                 combos[0].setCurrentText(choice)
+            for s in spins:
+                s.setValue(4)  # four simulated picks: the console test's --trials 4
             w.accept()
 
     timer = QtCore.QTimer()
@@ -334,6 +343,8 @@ def test_gui_mode_reports_errors_and_imports_the_result(tmp_path):
     assert sorted(gripper_items) == listed
     assert "rubber" in finger_items and "abs" in part_items
     assert grasp_items == ["auto", "external", "internal"]
+    # the dialog offers gafd-cad's own number of simulated picks first, and remembers the last
+    assert result["trials_offered"] == [TRIALS_DEFAULT, 4]
 
     # run 1: gafd-cad's error line reaches the user in a message box
     assert len(result["messages"]) == 1
@@ -356,6 +367,10 @@ def test_gui_mode_reports_errors_and_imports_the_result(tmp_path):
     assert posed == sorted(f"{n} (grasp pose)" for n in
                            ("workpiece", "finger_1", "finger_2", "jaw_1", "jaw_2", "housing"))
     assert "Traceback" not in r.stdout + r.stderr
+    # the run verified the design with the picks asked for in the dialog
+    kept = list(tmp_path.glob("gafd_*/out/report.json"))
+    assert len(kept) == 1, kept
+    assert json.loads(kept[0].read_text())["verification"]["trials"] == 4
 
     # the view after the run: isometric, the gripper see-through, the new fingers selected
     assert np.allclose(np.abs(result["view_direction"]), 1 / np.sqrt(3), atol=1e-3), result["view_direction"]
