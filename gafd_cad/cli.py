@@ -102,7 +102,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gafd (default): fingertips at the best grasp set; envelope: blocks minus the whole "
                         "part side, as Velasco and Newman 1998 and SCHUNK eGrip make them")
     d.add_argument("--approach", default=D["approach"],
-                   help=f"the side the gripper comes from: {D['approach']} (default, from above), -x ... or nx,ny,nz")
+                   help="the side the gripper comes from: above (default: the file's +Z, or the resting pose's up "
+                        "with --rest stable), a direction of the part's frame (+x, -y ... or nx,ny,nz), or auto: "
+                        "design from above, and from each side with --side-approach, and keep the best")
+    d.add_argument("--side-approach", action="store_true",
+                   help="with --approach auto, try the four sides too (a part held in a fixture, open at the side)")
+    d.add_argument("--rest", default=D["rest"], metavar="model|stable[:I]",
+                   help="how the part lies on the table: model (default, the file's orientation) or stable[:I], its "
+                        "I-th most likely resting pose (1 when I is left out; report.json lists them)")
     d.add_argument("--table-height", type=float, metavar="MM",
                    help="the table plane's position along the approach axis (default: the part's lowest point)")
     d.add_argument("--max-attempts", type=_positive_int, default=D["max_attempts"],
@@ -178,7 +185,8 @@ def options_from(args: argparse.Namespace) -> Options:
         mu=args.mu, cone_edges=args.cone_edges, torsion_model=TorsionModel(args.torsion_model),
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
-        approach=args.approach, table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
+        approach=args.approach, side_approach=args.side_approach, rest=args.rest,
+        table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
         pose_error=args.pose_error, min_success=args.min_success, require_verified=args.require_verified,

@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from .arrange import Arrangement, arrange, plausible
+from .arrange import Arrangement, arrange, plausible, rest
 from .arrange.sample import select_points
 from .design import aside, envelope, loop, payload, pose
 from .design.loop import Attempt, Design
@@ -72,7 +72,9 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     designing = not opts.grasp_only
     setup = _setup(opts, arr) if designing else None
     warnings = plausible.warnings(arr, opts.grasp, setup.approach_from if setup is not None else None,
-                                  opts.grip_force_n if opts.verify and designing else None)
+                                  opts.grip_force_n if opts.verify and designing else None,
+                                  on_table=opts.rest == "model" and opts.approach == "above"
+                                  and opts.table_height_mm is None)
     mask = None
     if designing and opts.method in (Method.GAFD, Method.PADS):
         def mask(combos: np.ndarray) -> np.ndarray:
@@ -219,11 +221,24 @@ def _setup(opts: Options, arr: Arrangement) -> pose.Setup:
     if arr.mass_g / 1000.0 > arr.gripper.max_payload_kg:
         raise PayloadError(f"the part weighs {arr.mass_g / 1000:.3g} kg, more than the {arr.gripper.max_payload_kg:g} kg "
                            f"payload of the {arr.gripper.name}; choose a larger gripper")
+    return pose.default_setup(arr.cloud.mesh_nodes, approach_vector(opts, arr), opts.table_height_mm,
+                              arr.gripper.max_span_mm)
+
+
+def approach_vector(opts: Options, arr: Arrangement) -> np.ndarray:
+    """The side the gripper comes from (W): ``above`` is the file's +Z, or the resting pose's up."""
+    mode, index = rest.parse_rest(opts.rest)
+    if opts.approach == "above":
+        return rest.choose(arr.rest_poses, index).up_W if mode == "stable" else np.array([0.0, 0.0, 1.0])
     try:
-        approach = pose.parse_direction(opts.approach)
+        return pose.parse_direction(opts.approach)
     except ValueError as e:
         raise UsageError(f"--approach: {e}") from None
-    return pose.default_setup(arr.cloud.mesh_nodes, approach, opts.table_height_mm, arr.gripper.max_span_mm)
+
+
+def approach_name(opts: Options, arr: Arrangement) -> str:
+    return f"{opts.approach} ({report.direction_name(approach_vector(opts, arr))})" if opts.approach == "above" \
+        else opts.approach
 
 
 def _offered(opts: Options, arr: Arrangement, syn: Synthesis, sample_idx: np.ndarray, setup: pose.Setup,
@@ -241,11 +256,11 @@ def _offered(opts: Options, arr: Arrangement, syn: Synthesis, sample_idx: np.nda
             raise NoFeasibleDesign(
                 f"{wide} of the {len(codes)} best force-closure sets lie wider along the closing axis than the "
                 f"{setup.max_span_mm:g} mm the {g.name}'s fingers can span (jaws open {2 * g.jaw.position_open_mm:g} mm), "
-                f"and no set fits the approach {opts.approach}; try a gripper with a longer stroke, another "
+                f"and no set fits the approach {approach_name(opts, arr)}; try a gripper with a longer stroke, another "
                 f"--approach or --grasp internal")
     if not offered:
         raise NoForceClosure(f"no force-closure grasp has its closing axis within {tol.approach_perp_deg:g} deg of the "
-                             f"plane normal to the approach {opts.approach}, with no contact on a surface facing away "
+                             f"plane normal to the approach {approach_name(opts, arr)}, with no contact on a surface facing away "
                              f"from it by more than {RULES.undercut_deg:g} deg; try another --approach or more --points")
     return offered
 
@@ -311,6 +326,14 @@ def check_options(opts: Options) -> None:
         raise UsageError(f"--pose-error takes MM,DEG of 0 or more, got {opts.pose_error}")
     if opts.grip_force_n is not None and opts.grip_force_n <= 0:
         raise UsageError(f"--grip-force must be above 0 N, got {opts.grip_force_n:g}")
+    rest.parse_rest(opts.rest)
+    if opts.approach not in ("above", "auto"):
+        try:
+            pose.parse_direction(opts.approach)
+        except ValueError as e:
+            raise UsageError(f"--approach: {e}") from None
+    if opts.side_approach and opts.approach != "auto":
+        raise UsageError("--side-approach chooses the sides --approach auto tries; add --approach auto or drop it")
     if opts.top_k < 1:
         raise UsageError("--top must be at least 1")
     if opts.budget < 1:

@@ -117,6 +117,15 @@ class DesignRules:
     plausible_mu_max: float = 1.5
     #: ... a part smaller than this overall (mm) was probably exported in other units
     plausible_min_size_mm: float = 1.0
+    #: resting poses: one whose tipping angle (how far it must tilt before its centre of mass
+    #: leaves the support) is below this falls over at tan(10 deg) = 0.18 g of sideways
+    #: acceleration (a tray jolted, a conveyor starting), so a cell cannot rely on it (deg)
+    rest_min_tip_deg: float = 10.0
+    #: ... and one less likely than this under a quasi-static drop is left out (a sliver of the
+    #: tessellation's hull, not a way the part lies)
+    rest_min_probability: float = 0.01
+    #: ... and the file's orientation counts as a resting pose when its +Z is this close to one's up
+    rest_match_deg: float = 5.0
 
 
 TOL = Tolerances()

@@ -15,12 +15,14 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+from ..errors import GeometryError
 from ..options import Options
 from ..tolerances import RULES, TOL, Tolerances
 from .contact import ContactModel, choose
 from .gripper import Gripper, load_gripper
 from .load import Obstacle, Part, load_obstacles, load_part
 from .materials import Material, Materials, load_materials
+from .rest import RestPose, parse_rest, stable_poses
 from .sample import PointCloud, build_cloud, contact_limits, torque_length
 
 log = logging.getLogger(__name__)
@@ -39,6 +41,7 @@ class Arrangement:
     contact: ContactModel
     mass_g: float
     obstacles: tuple[Obstacle, ...] = ()
+    rest_poses: tuple[RestPose, ...] = ()  # how the part can lie on a table, most likely first
 
 
 def arrange(opts: Options, tol: Tolerances = TOL) -> Arrangement:
@@ -59,10 +62,17 @@ def arrange(opts: Options, tol: Tolerances = TOL) -> Arrangement:
     cm = choose(finger, part_mat, materials, L, mu=opts.mu, cone_edges=opts.cone_edges,
                 torsion_model=opts.torsion_model)
     mass_g = part.volume_mm3 * 1e-3 * part_mat.density_g_cm3
+    mode, _ = parse_rest(opts.rest)
+    try:
+        poses = stable_poses(cloud, part.center_of_mass_mm, tol=tol)
+    except GeometryError:
+        if mode == "stable":
+            raise
+        poses = ()  # only the plausibility check misses them
     log.info("part: %.1f mm3, %d faces; %s contacts, mu %g, %d contacts; cloud of %d points",
              part.volume_mm3, len(part.faces), cm.model, cm.mu, cm.min_contacts, len(cloud))
-    return Arrangement(part, gripper, materials, finger, part_mat, cloud, cm, mass_g, obstacles)
+    return Arrangement(part, gripper, materials, finger, part_mat, cloud, cm, mass_g, obstacles, poses)
 
 
-__all__ = ["Arrangement", "arrange", "ContactModel", "Gripper", "Material", "Materials", "Obstacle", "Part",
+__all__ = ["Arrangement", "arrange", "ContactModel", "Gripper", "Material", "Materials", "Obstacle", "Part", "RestPose",
            "PointCloud"]

@@ -41,6 +41,8 @@ class PointCloud:
     face_ids : (n,) int  1-based face id (``S-n``)
     candidate : (n,) bool  a fingertip can touch the point (see module docstring)
     mesh_nodes : (v, 3), mesh_triangles : (m, 3)  the BRepMesh tessellation (per face, not welded)
+    mesh_face_ids : (v,) int  1-based face id of each node; mesh_normals : (v, 3) its exact
+        outward normal on that face
     """
 
     points: np.ndarray
@@ -52,6 +54,8 @@ class PointCloud:
     deflection_mm: float = 0.0
     probe_radius_mm: float = 0.0
     edge_clearance_mm: float = 0.0
+    mesh_face_ids: np.ndarray | None = field(default=None, repr=False)
+    mesh_normals: np.ndarray | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.points)
@@ -106,7 +110,8 @@ def build_cloud(part: Part, deflection_mm: float | None = None, *, probe_radius_
         cand &= _edge_distance(pts, t.sharp_segments, edge_clearance_mm) >= edge_clearance_mm
     if cand.any():
         cand[cand] = _probe_clear(t.nodes, tri, pts[cand], nrm[cand], probe_radius_mm, defl)
-    return PointCloud(pts, nrm, face_ids, cand, t.nodes, tri, defl, probe_radius_mm, edge_clearance_mm)
+    return PointCloud(pts, nrm, face_ids, cand, t.nodes, tri, defl, probe_radius_mm, edge_clearance_mm,
+                      t.face_index + 1, t.normals)
 
 
 def _edge_distance(points: np.ndarray, segments: np.ndarray, clearance: float) -> np.ndarray:

@@ -40,6 +40,28 @@ def _centred(items, c):
     return out
 
 
+#: resting poses drawn in report.html (the rest are in its table)
+REST_PICTURES = 4
+
+
+def _side_of(up: np.ndarray) -> np.ndarray:
+    """A horizontal direction to look at a resting part from (W)."""
+    a = np.eye(3)[int(np.argmin(np.abs(up)))]
+    v = np.cross(up, a) + 0.6 * np.cross(up, np.cross(up, a))
+    return v / np.linalg.norm(v)
+
+
+def _table_item(nodes: np.ndarray, up: np.ndarray, height: float) -> render.LinesItem:
+    """The table's outline under the part: a square 1.4 times the part's size."""
+    u = _side_of(up)
+    w = np.cross(up, u)
+    centre = nodes.mean(axis=0)
+    centre = centre - (centre @ up - height) * up
+    r = 0.7 * float(np.ptp(nodes, axis=0).max())
+    corners = [centre + r * (a * u + b * w) for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    return render.LinesItem(np.array([[corners[i], corners[(i + 1) % 4]] for i in range(4)]), (0.3, 0.3, 0.3), 2.0)
+
+
 def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
     """Data URIs of every picture, keyed by figure name."""
     from ..occ import build, mesh
@@ -62,6 +84,11 @@ def figures(arr, sample_idx: np.ndarray, report: dict, design=None) -> dict:
         items.append(render.PointsItem(P, col, size * 0.15))
     out["best_sets"] = _png(render.Scene(_centred(items, c)),
                             render.View(direction=(1, -1.3, 0.9), title="the five best grasp sets"))
+    for i, rp in enumerate(arr.rest_poses[:REST_PICTURES]):
+        out[f"rest_{i + 1}"] = _png(render.Scene(_centred([render.MeshItem(V, F, PART_RGB, 1.0),
+                                                           _table_item(V, rp.up_W, rp.table_height_mm)], c)),
+                                    render.View(direction=tuple(_side_of(rp.up_W) + 0.35 * rp.up_W), up=tuple(rp.up_W),
+                                                title=f"pose {rp.index}: {100 * rp.probability:.1f} %"), size=(300, 220))
     if design is not None:
         M = design.pose.matrix_C_to_W()
         # the part half transparent: the tips of an internal grasp sit inside it
@@ -113,6 +140,27 @@ window.addEventListener('load', function () {
 </script>"""
 
 
+def _rest_section(rest: dict | None, figs: dict) -> list[str]:
+    """How the part can lie on a table (--rest), the pose used marked."""
+    if not rest or not rest["poses"]:
+        return []
+    used = rest["pose"]
+    out = ["<h2>How the part rests on a table</h2>",
+           "<p>" + (f"The design takes the part in its resting pose {used} (<code>--rest stable:{used}</code>)."
+                    if used else "The design takes the part as the file has it (<code>--rest model</code>); "
+                    "<code>--rest stable:I</code> puts it in pose I.") +
+           " Probabilities are those of a quasi-static drop (trimesh, on the convex hull and the centre of mass"
+           " OpenCascade computed).</p>"]
+    rows = [[str(q["index"]) + (" (used)" if q["index"] == used else ""), f"{100 * q['probability']:.1f} %",
+             "(" + ", ".join(f"{v:+.3f}" for v in q["up"]) + ")", "rolls" if q["rolls"] else "stands",
+             "" if q["tip_angle_deg"] is None else f"{q['tip_angle_deg']:.0f}", f"{q['com_height_mm']:.1f}",
+             ", ".join(q["faces"][:6]) + (" ..." if len(q["faces"]) > 6 else "")] for q in rest["poses"]]
+    out.append(_table(rows, ["pose", "probability", "up (part frame)", "on the table", "tips over at (deg)",
+                             "centre of mass height (mm)", "faces on the table"]))
+    out += [_img(figs[k], k.replace("_", " ")) for k in sorted(figs) if k.startswith("rest_")]
+    return out
+
+
 def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, clash_doc: dict | None = None) -> None:
     """report.html from report.json's dictionary, the clash report's and the design's solids."""
     figs = figures(arr, sample_idx, report, design)
@@ -129,6 +177,7 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
                      f'attempt(s); clash check <span class="{cls}">{verdict}</span>.</p>')
     parts.append("<h2>Data arrangement: point cloud (seed Fig. 4c, 5)</h2>")
     parts.append(_img(figs["samples"], "sampled points with their outward normals"))
+    parts += _rest_section(p.get("rest"), figs)
     parts.append("<h2>Grasp: the best grasp sets (seed Fig. 6) and their ranking (seed Table 1)</h2>")
     parts.append(_img(figs["best_sets"], "the five best grasp sets (red first)"))
     k = c["min_contacts"]

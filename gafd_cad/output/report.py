@@ -59,6 +59,15 @@ def write_grasps(path: Path, rows: list[dict], k: int) -> None:
                         _yes_no(g.get("realisable"))])
 
 
+def rest_section(opts: Options, arr: Arrangement) -> dict:
+    """How the part lies: the mode asked for, the pose used, and every resting pose."""
+    from ..arrange.rest import parse_rest
+
+    mode, index = parse_rest(opts.rest)
+    return {"mode": mode, "pose": index if mode == "stable" else None,
+            "poses": [p.to_dict() for p in arr.rest_poses]}
+
+
 def direction_name(v) -> str:
     """+Z for an axis direction, else the vector."""
     v = np.asarray(v, dtype=float)
@@ -105,6 +114,7 @@ def build(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: Synthesi
             "faces": len(part.faces),
             "reachable_faces": len(part.reachable_face_ids),
             "healing": list(part.healing),
+            "rest": rest_section(opts, arr),
         },
         "gripper": {
             "name": g.name, "file": g.file, "stroke_per_jaw_mm": g.stroke_per_jaw_mm,
@@ -168,12 +178,23 @@ def add_design(rep: dict, opts: Options, arr: Arrangement, d: Design, fingers: l
     rep["design"]["metrics"] = m
 
 
+def _rest_lines(rest: dict | None) -> list[str]:
+    """The resting pose a --rest stable run used."""
+    if not rest or rest["mode"] != "stable":
+        return []
+    q = rest["poses"][rest["pose"] - 1]
+    return [f"rest      pose {q['index']} of {len(rest['poses'])} ({100 * q['probability']:.1f} %): up ("
+            + ", ".join(f"{v:+.3f}" for v in q["up"]) + f"), {'rolls' if q['rolls'] else 'stands'} on "
+            + (", ".join(q["faces"][:4]) or "edges")]
+
+
 def summary(report: dict) -> str:
     """A few lines for a person at a terminal."""
     p, c, s = report["part"], report["contact"], report["synthesis"]
     lines = [
         f"part      {Path(p['file']).name}: {p['volume_mm3']:.1f} mm3, {p['mass_g']:.1f} g "
         f"({p['material']}), bbox {' x '.join(f'{v:.1f}' for v in p['bbox_mm']['size'])} mm",
+        *_rest_lines(p.get("rest")),
         f"gripper   {report['gripper']['name']}",
         f"contact   {c['model']} ({c['finger_material']} on {c['part_material']}, mu {c['mu']:g}), "
         f"{c['min_contacts']} contacts",
