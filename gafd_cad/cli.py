@@ -103,10 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "part side, as Velasco and Newman 1998 and SCHUNK eGrip make them")
     d.add_argument("--approach", default=D["approach"],
                    help="the side the gripper comes from: above (default: the file's +Z, or the resting pose's up "
-                        "with --rest stable), a direction of the part's frame (+x, -y ... or nx,ny,nz), or auto: "
-                        "design from above, and from each side with --side-approach, and keep the best")
-    d.add_argument("--side-approach", action="store_true",
-                   help="with --approach auto, try the four sides too (a part held in a fixture, open at the side)")
+                        "with --rest stable) or a direction of the part's frame (+x, -y ... or nx,ny,nz)")
     d.add_argument("--rest", default=D["rest"], metavar="model|stable[:I]",
                    help="how the part lies on the table: model (default, the file's orientation) or stable[:I], its "
                         "I-th most likely resting pose (1 when I is left out; report.json lists them)")
@@ -185,7 +182,7 @@ def options_from(args: argparse.Namespace) -> Options:
         mu=args.mu, cone_edges=args.cone_edges, torsion_model=TorsionModel(args.torsion_model),
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
-        approach=args.approach, side_approach=args.side_approach, rest=args.rest,
+        approach=args.approach, rest=args.rest,
         table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,

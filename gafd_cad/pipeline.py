@@ -327,13 +327,12 @@ def check_options(opts: Options) -> None:
     if opts.grip_force_n is not None and opts.grip_force_n <= 0:
         raise UsageError(f"--grip-force must be above 0 N, got {opts.grip_force_n:g}")
     rest.parse_rest(opts.rest)
-    if opts.approach not in ("above", "auto"):
+    if opts.approach != "above":
         try:
             pose.parse_direction(opts.approach)
-        except ValueError as e:
-            raise UsageError(f"--approach: {e}") from None
-    if opts.side_approach and opts.approach != "auto":
-        raise UsageError("--side-approach chooses the sides --approach auto tries; add --approach auto or drop it")
+        except ValueError:
+            raise UsageError(f"--approach must be above, +x, -y, +z ... or three numbers nx,ny,nz not all zero, got "
+                             f"{opts.approach!r}") from None
     if opts.top_k < 1:
         raise UsageError("--top must be at least 1")
     if opts.budget < 1:
