@@ -44,6 +44,7 @@ examples:
   gafd-cad parts/ping_pong_ball.step                       the seed's ball, default gripper (Robotiq 2F-85)
   gafd-cad parts/emergency_lamp_cap.step --grasp internal  fingers that open inside the cap
   gafd-cad part.step schunk_pgn_plus_p_80 -o fingers/      another gripper of the library, own folder
+  gafd-cad part.step auto --rest stable --approach auto    every gripper, the part as it lies, the best side
 
 other commands:
   gafd-cad rebuild params.yaml -o OUT   rebuild the fingers from an edited params.yaml
@@ -66,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("part", type=Path, nargs="?", help="the workpiece, a STEP file (.step/.stp)")
     p.add_argument("gripper", nargs="?", default=None,
-                   help=f"gripper template name (see --list-grippers) or a gripper YAML file (default: {DEFAULT_GRIPPER})")
+                   help=f"gripper template name (see --list-grippers), a gripper YAML file, or auto: design with every "
+                        f"template and keep the first whose design passes (default: {DEFAULT_GRIPPER})")
     p.add_argument("-o", "--out", type=Path, help="output folder (default: ./gafd_out/<part name>/)")
     p.add_argument("--force", action="store_true", help="replace an earlier result in the output folder")
     p.add_argument("--list-grippers", action="store_true", help="print the gripper templates and exit")
@@ -103,7 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "part side, as Velasco and Newman 1998 and SCHUNK eGrip make them")
     d.add_argument("--approach", default=D["approach"],
                    help="the side the gripper comes from: above (default: the file's +Z, or the resting pose's up "
-                        "with --rest stable) or a direction of the part's frame (+x, -y ... or nx,ny,nz)")
+                        "with --rest stable), a direction of the part's frame (+x, -y ... or nx,ny,nz), or auto: "
+                        "design from above, and from the four sides with --side-approach, and keep the best")
+    d.add_argument("--side-approach", action="store_true",
+                   help="with --approach auto, try the four sides too (a part held in a fixture open at the side)")
     d.add_argument("--rest", default=D["rest"], metavar="model|stable[:I]",
                    help="how the part lies on the table: model (default, the file's orientation) or stable[:I], its "
                         "I-th most likely resting pose (1 when I is left out; report.json lists them)")
@@ -182,7 +187,7 @@ def options_from(args: argparse.Namespace) -> Options:
         mu=args.mu, cone_edges=args.cone_edges, torsion_model=TorsionModel(args.torsion_model),
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
-        approach=args.approach, rest=args.rest,
+        approach=args.approach, side_approach=args.side_approach, rest=args.rest,
         table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
@@ -311,11 +316,11 @@ def _main(argv: list[str]) -> int:
     _setup_logging(args.verbose, args.quiet or args.json)
     opts = options_from(args)
     show = not (args.json or args.quiet) and sys.stderr.isatty()
-    from . import pipeline
+    from . import pipeline, search
 
     def work() -> int:
         with supervise.Deadline(args.timeout, watchdog=not supervised):
-            result = pipeline.run(opts, progress=_Bars(show))
+            result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show))
         _warn(result.report.get("warnings", []))
         if args.json:
             print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))

@@ -56,9 +56,10 @@ class Options:
     workers: int = 0  # 0: every core (resolve_workers)
     force: bool = False
     grasp_only: bool = False
-    #: the side the gripper comes from: "above" (the file's +Z, or the resting pose's up) or a
-    #: direction of the part's frame (+x, -y ... or nx,ny,nz)
+    #: the side the gripper comes from: "above" (the file's +Z, or the resting pose's up), a
+    #: direction of the part's frame (+x, -y ... or nx,ny,nz), or "auto" (the search, .search)
     approach: str = "above"
+    side_approach: bool = False  # --approach auto tries the four sides too (a part in a fixture)
     #: how the part lies: "model" (the file's orientation), "stable" or "stable:I" (its I-th
     #: most likely resting pose on a table, .arrange.rest)
     rest: str = "model"

@@ -327,6 +327,10 @@ def check_options(opts: Options) -> None:
     if opts.grip_force_n is not None and opts.grip_force_n <= 0:
         raise UsageError(f"--grip-force must be above 0 N, got {opts.grip_force_n:g}")
     rest.parse_rest(opts.rest)
+    if opts.side_approach and opts.approach != "auto":
+        raise UsageError("--side-approach chooses the sides --approach auto tries; add --approach auto or drop it")
+    if opts.approach == "auto" or opts.gripper == "auto":
+        raise UsageError("--approach auto and the gripper auto run several designs: use gafd_cad.search.run")
     if opts.approach != "above":
         try:
             pose.parse_direction(opts.approach)

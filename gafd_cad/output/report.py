@@ -188,6 +188,20 @@ def _rest_lines(rest: dict | None) -> list[str]:
             + (", ".join(q["faces"][:4]) or "edges")]
 
 
+def _search_lines(search: dict | None) -> list[str]:
+    """The runs of --approach auto / the gripper auto, the kept one first."""
+    if not search:
+        return []
+    rows = search["tried"]
+    kept = next(i for i, t in enumerate(rows) if t["kept"])
+    out = [f"search    {len(rows)} run(s); kept {kept + 1}: {rows[kept]['gripper']}, approach {rows[kept]['label']}"]
+    for i, t in enumerate(rows):
+        what = (f"{t['grasp_id']} epsilon {t['epsilon']:.4g}" + (f", verification {t['verdict']}" if t["verdict"] else "")
+                if t["outcome"] == "designed" else f"exit {t['exit_code']}")
+        out.append(f"          {i + 1} {t['gripper']}, {t['label']}: {what}" + ("" if t["kept"] else f"; {t['why_not']}"))
+    return out
+
+
 def summary(report: dict) -> str:
     """A few lines for a person at a terminal."""
     p, c, s = report["part"], report["contact"], report["synthesis"]
@@ -225,5 +239,6 @@ def summary(report: dict) -> str:
         from ..verify.outputs import lines as verify_lines
 
         lines += verify_lines(report["verification"])
+    lines += _search_lines(report.get("search"))
     lines.append(f"output    {report['output']}")
     return "\n".join(lines)
