@@ -83,7 +83,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     syn = synthesis.synthesize(pts, inward, arr.part.center_of_mass_mm, arr.contact, top_k=opts.top_k,
                                budget=opts.budget, rng=rng, grasp_filter=opts.grasp, kernel=opts.kernel,
                                workers=opts.workers, tol=tol, progress=progress("grasp sets"), mask=mask,
-                               mask_top_k=opts.max_attempts)
+                               mask_top_k=opts.max_attempts * RULES.offered_per_attempt)
     timings["grasp"] = time.perf_counter() - t
     log.info("grasp: %d sets, %d force closure, %d qhull calls, %.2f s", syn.sets_considered, syn.force_closure_sets,
              syn.hulls, timings["grasp"])

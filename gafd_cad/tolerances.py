@@ -117,6 +117,10 @@ class DesignRules:
     plausible_mu_max: float = 1.5
     #: ... a part smaller than this overall (mm) was probably exported in other units
     plausible_min_size_mm: float = 1.0
+    #: the design loop is offered this many realisable sets per --max-attempts: a set whose pose
+    #: or layout the gripper refuses (its stroke cannot open to pass the part ...) is passed over
+    #: without counting, so the attempts go to sets that can work
+    offered_per_attempt: int = 4
     #: resting poses: one whose tipping angle (how far it must tilt before its centre of mass
     #: leaves the support) is below this falls over at tan(10 deg) = 0.18 g of sideways
     #: acceleration (a tray jolted, a conveyor starting), so a cell cannot rely on it (deg)

@@ -42,12 +42,23 @@ def one_line_error(r: subprocess.CompletedProcess, code: int, pattern: str, out:
     return lines[0]
 
 
+def session_root(tmp_path_factory) -> Path:
+    """This test session's temporary folder, common to its xdist workers (each has a folder of
+    its own inside it) and new for every session."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
 @pytest.fixture(scope="session", autouse=True)
 def own_cache(tmp_path_factory):
     """A cache folder of the test session's own (XDG_CACHE_HOME, inherited by every CLI run): no
-    collision geometry or simulated pick from an earlier session is reused, none is left in ~."""
+    collision geometry or simulated pick from an earlier session is reused, none is left in ~.
+    One folder for every xdist worker, like the shared runs below: a worker that reads another's
+    run finds its cached picks (the cache's files are written atomically)."""
     old = os.environ.get("XDG_CACHE_HOME")
-    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+    shared = session_root(tmp_path_factory) / "xdg-cache"
+    shared.mkdir(exist_ok=True)
+    os.environ["XDG_CACHE_HOME"] = str(shared)
     yield Path(os.environ["XDG_CACHE_HOME"])
     if old is None:
         os.environ.pop("XDG_CACHE_HOME", None)
@@ -60,7 +71,7 @@ def _shared_run(tmp_path_factory, name: str, *args) -> tuple[Path, dict, subproc
     ask runs it under a file lock in the session's common temporary folder, the others wait for it
     and read the same folder (a session fixture is otherwise made once per worker). Tests treat
     the folder as read-only (they copy it to change it)."""
-    root = tmp_path_factory.getbasetemp().parent  # common to every worker of this session
+    root = session_root(tmp_path_factory)
     out, done = root / f"shared-{name}" / "out", root / f"shared-{name}.json"
     with open(root / f"shared-{name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)

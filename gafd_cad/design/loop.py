@@ -135,12 +135,25 @@ def _build(params, part_C, grown) -> Built:
 def try_grasp(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOptions, tol: Tolerances = TOL,
               payload: Payload | None = None) -> Design:
     """Design fingers for one grasp set; raises Infeasible or returns a Design with clash results."""
-    from ..occ import OCC_ERRORS, build, transform
+    pose, part_C, lay = plan(grasp, arr, setup, opts, tol)
+    return build_design(grasp, arr, setup, opts, pose, part_C, lay, tol, payload)
 
+
+def plan(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOptions, tol: Tolerances = TOL):
+    """The grasp pose, the part in its frame and the fingers' layout (no solid built yet); raises
+    Infeasible where the gripper cannot realise the set (its stroke cannot open to pass the part
+    or close on it, no room beside the screw heads ...)."""
     pose = place(grasp.points, grasp.inward, grasp.type, setup, tol)
     part_C = part_in_C(arr.part.solid, pose)
     pmesh = PartMesh(pose.to_C(arr.cloud.mesh_nodes), arr.cloud.mesh_triangles, part_C)
-    lay = lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, opts)
+    return pose, part_C, lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, opts)
+
+
+def build_design(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOptions, pose: GraspPose,
+                 part_C, lay: Layout, tol: Tolerances = TOL, payload: Payload | None = None) -> Design:
+    """The fingers of a planned set and their clash check."""
+    from ..occ import OCC_ERRORS, build, transform
+
     grown = None
     if opts.clearance_mm > 0:
         try:
@@ -158,6 +171,10 @@ def try_grasp(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: Desig
                   check.lift_mm, payload=payload, notes=notes)
 
 
+#: the note of an attempt refused at its pose or layout, before any solid: not counted in --max-attempts
+PLANNED_ONLY = "refused before any solid was built (not counted in --max-attempts)"
+
+
 def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempts: int = 20, tol: Tolerances = TOL,
         progress=None, opts_for: Callable | None = None, payloads: dict | None = None,
         accept: Callable | None = None) -> LoopResult:
@@ -167,13 +184,25 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
     from ..occ import OCC_ERRORS
 
     attempts: list[Attempt] = []
-    todo = list(ranked[:max_attempts])
-    for i, g in enumerate(todo):
+    laid_out = 0  # --max-attempts counts the sets laid out; a set refused by its pose or layout is recorded only
+    for g in ranked:
+        if laid_out >= max_attempts:
+            break
         t0 = time.perf_counter()
         d, notes = None, ()
+        o = opts_for(g) if opts_for else opts
+        try:
+            pose, part_C, lay = plan(g, arr, setup, o, tol)
+        except (Infeasible, *OCC_ERRORS) as e:
+            why = str(e) if isinstance(e, Infeasible) else f"OpenCascade failed on this grasp set ({_first_line(e)})"
+            attempts.append(Attempt(g.id, g.rank, g.epsilon, Outcome.INFEASIBLE, why, time.perf_counter() - t0,
+                                    (PLANNED_ONLY,)))
+            log.info("%s: %s: %s", g.id, Outcome.INFEASIBLE, why)
+            continue
+        laid_out += 1
         try:
             pl = (payloads or {}).get((g.type, len(g.points)))
-            d = try_grasp(g, arr, setup, opts_for(g) if opts_for else opts, tol, pl)
+            d = build_design(g, arr, setup, o, pose, part_C, lay, tol, pl)
             notes = d.notes
             bad = [p for p in d.pairs if p.verdict == Verdict.CLASH]
             if bad:
@@ -192,7 +221,7 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
         if outcome != Outcome.DESIGNED:
             log.info("%s: %s: %s", g.id, outcome, reason)
         if progress:
-            progress(len(todo) if outcome == Outcome.DESIGNED else i + 1, len(todo))
+            progress(max_attempts if outcome == Outcome.DESIGNED else laid_out, max_attempts)
         if outcome == Outcome.DESIGNED:
             return LoopResult(replace(d, attempts=tuple(attempts)), tuple(attempts))
     return LoopResult(None, tuple(attempts))
