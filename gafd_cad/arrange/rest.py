@@ -184,12 +184,15 @@ def stable_poses(cloud: PointCloud, com_W: np.ndarray, rules: DesignRules = RULE
             i = parent[i]
         return i
 
+    on_face: dict[int, list[int]] = {}
     for i, a in enumerate(raw):
-        for j in range(i):
-            b = raw[j]
-            curved = (a["faces"] & b["faces"]) - planar
-            if curved and abs(a["hcom"] - b["hcom"]) < height_tol:
-                parent[root(i)] = root(j)
+        for f in a["faces"] - planar:
+            on_face.setdefault(f, []).append(i)
+    for members in on_face.values():  # by height: neighbours within the tolerance join
+        members.sort(key=lambda i: raw[i]["hcom"])
+        for i, j in zip(members, members[1:]):
+            if raw[j]["hcom"] - raw[i]["hcom"] < height_tol:
+                parent[root(j)] = root(i)
     # ... and the groups that roll about one axis at one height are one (a cylinder whose side
     # is two half-faces rolls from one onto the other)
     axes = {}
