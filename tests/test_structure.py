@@ -18,7 +18,7 @@ STAGES = ["arrange", "grasp", "design", "verify", "output"]
 #: top-level modules every stage may use
 BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "png", "__init__"}
 #: the orchestration on top, which may import everything
-TOP = {"cli", "cliargs", "pipeline", "supervise", "__main__"}
+TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__"}  # search: design runs over directions, grippers
 MAX_LINES = 400
 
 
