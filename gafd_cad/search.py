@@ -9,7 +9,8 @@ verification) into a folder of its own; the one kept is copied into the output f
 search's record in report.json (``search``) and report.html.
 
 Score, in this order: a verification that passes; the higher Wilson lower bound of the success
-rate; the higher epsilon of the designed set; the smaller finger volume.  The gripper ``auto``
+rate; the higher robust epsilon of the designed set (the 10th percentile of epsilon under the
+verification's pose error, :mod:`.grasp.robust`, 25 seeded samples); the smaller finger volume.  The gripper ``auto``
 tries every template of the library (``--list-grippers``) and records which can hold the part;
 the first in that order whose best direction passes is kept (with ``--no-verify``: the first that
 designs), else the best design of any.
@@ -34,7 +35,7 @@ from .tolerances import TOL, Tolerances
 
 log = logging.getLogger(__name__)
 
-SCORE = ("verification pass", "success lower bound", "epsilon", "finger volume (smaller)")
+SCORE = ("verification pass", "success lower bound", "robust epsilon", "finger volume (smaller)")
 #: the outcomes of one run that make it a row of the search, not the end of it
 EXPECTED = (NoFeasibleDesign, NoForceClosure, PayloadError, NotVerified)
 
@@ -63,6 +64,8 @@ class Tried:
     epsilon: float | None = None
     finger_volume_mm3: float | None = None
     grasp_id: str | None = None
+    p_fc: float | None = None  # under pose error (grasp.robust)
+    epsilon_p10: float | None = None
 
     @property
     def designed(self) -> bool:
@@ -73,13 +76,15 @@ class Tried:
         return self.designed and self.verdict in (None, "pass")
 
     def score(self) -> tuple:
-        return (self.verdict == "pass", self.lower_bound or 0.0, self.epsilon or 0.0, -(self.finger_volume_mm3 or 0.0))
+        return (self.verdict == "pass", self.lower_bound or 0.0, self.epsilon_p10 or 0.0,
+                -(self.finger_volume_mm3 or 0.0))
 
     def to_dict(self) -> dict:
         return {"gripper": self.gripper, "approach": self.approach, "label": self.label, "exit_code": self.exit_code,
                 "outcome": "designed" if self.designed else "no design", "reason": self.reason,
                 "verdict": self.verdict, "success_rate": self.success_rate, "lower_bound": self.lower_bound,
-                "epsilon": self.epsilon, "finger_volume_mm3": self.finger_volume_mm3, "grasp_id": self.grasp_id}
+                "epsilon": self.epsilon, "p_fc": self.p_fc, "epsilon_p10": self.epsilon_p10,
+                "finger_volume_mm3": self.finger_volume_mm3, "grasp_id": self.grasp_id}
 
 
 def directions(opts: Options, tol: Tolerances = TOL) -> tuple[list[tuple[str, str, np.ndarray]], object]:
@@ -114,11 +119,17 @@ def grippers(opts: Options) -> list[str | None]:
     return list(available_grippers())
 
 
-def _row(gripper: str, approach: str, label: str, rep: dict) -> Tried:
+def _row(gripper: str, approach: str, label: str, opts: Options, res) -> Tried:
+    from .grasp import robust
+
+    rep = res.report
     v = rep.get("verification") or {}
     vol = sum(f["volume_mm3"] for f in rep["design"]["fingers"])
+    error = opts.pose_error or (2.0 * opts.design.position_error_mm, 5.0)
+    r = robust.of_design(res.design, res.arrangement, error, opts.seed)
     return Tried(gripper, approach, label, 0, f"designed {rep['design']['grasp_id']}", v.get("verdict"),
-                 v.get("lower_bound"), v.get("success_rate"), rep["design"]["epsilon"], vol, rep["design"]["grasp_id"])
+                 v.get("lower_bound"), v.get("success_rate"), rep["design"]["epsilon"], vol, rep["design"]["grasp_id"],
+                 r.p_fc, r.epsilon_p10)
 
 
 def why_lost(t: Tried, best: Tried) -> str:
@@ -160,7 +171,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress=None):
                 except EXPECTED as e:
                     tried.append((Tried(shown, approach, label, int(e.exit_code), str(e)), None))
                     continue
-                tried.append((_row(shown, approach, label, res.report), res))
+                tried.append((_row(shown, approach, label, o, res), res))
             good = [tr for tr in tried[first:] if tr[0].passes]
             if good and kept is None and opts.gripper == "auto":  # the first gripper of the library that passes
                 kept = max(good, key=lambda tr: tr[0].score())
@@ -248,11 +259,12 @@ def _put_html(page: str, record: dict) -> str:
             t["gripper"], t["approach"] if t["label"] == t["approach"] else t["label"], t["outcome"],
             t["verdict"] or "", "" if t["lower_bound"] is None else f"{t['lower_bound']:.3f}",
             "" if t["epsilon"] is None else f"{t['epsilon']:.4g}",
+            "" if t["epsilon_p10"] is None else f"{t['epsilon_p10']:.4g} ({t['p_fc']:.2f})",
             "" if t["finger_volume_mm3"] is None else f"{t['finger_volume_mm3']:.0f}",
             "kept" if t["kept"] else t["why_not"])) + "</tr>" for t in record["tried"])
     sec = ("<h2>Approach and gripper search</h2><p>Every run tried, scored by " + ", then ".join(record["score"])
            + ".</p><table><thead><tr><th>gripper</th><th>approach</th><th>outcome</th><th>verdict</th>"
-           "<th>success lower bound</th><th>epsilon</th><th>finger volume mm3</th><th>kept, or why not</th></tr>"
+           "<th>success lower bound</th><th>epsilon</th><th>robust epsilon (p_fc)</th><th>finger volume mm3</th><th>kept, or why not</th></tr>"
            f"</thead><tbody>{rows}</tbody></table>")
     anchor = "<h2>Timings</h2>"
     return page.replace(anchor, sec + anchor, 1) if anchor in page else page.replace("</body>", sec + "</body>", 1)

@@ -20,7 +20,7 @@ def _box(tmp_path, name, size):
 
 
 def _key(t):
-    return (t["verdict"] == "pass", t["lower_bound"] or 0.0, t["epsilon"] or 0.0, -(t["finger_volume_mm3"] or 0.0))
+    return (t["verdict"] == "pass", t["lower_bound"] or 0.0, t["epsilon_p10"] or 0.0, -(t["finger_volume_mm3"] or 0.0))
 
 
 def test_approach_auto_tries_above_and_four_sides_and_keeps_the_best(tmp_path):
@@ -38,6 +38,8 @@ def test_approach_auto_tries_above_and_four_sides_and_keeps_the_best(tmp_path):
     assert len(kept) == 1 and kept[0]["outcome"] == "designed"
     assert all(_key(kept[0]) >= _key(t) for t in rows if t["outcome"] == "designed")
     assert all(t["why_not"] for t in rows if not t["kept"])
+    for t in rows:  # every design scored under the pose error too
+        assert 0.0 <= t["p_fc"] <= 1.0 and 0.0 <= t["epsilon_p10"] <= t["epsilon"] * (1 + 1e-9)
     # the folder holds the kept run: its approach, its fingers
     want = {"above (+Z)": [0, 0, 1], "side (+X)": [1, 0, 0], "side (-X)": [-1, 0, 0], "side (+Y)": [0, 1, 0],
             "side (-Y)": [0, -1, 0]}[kept[0]["label"]]

@@ -196,7 +196,8 @@ def _search_lines(search: dict | None) -> list[str]:
     kept = next(i for i, t in enumerate(rows) if t["kept"])
     out = [f"search    {len(rows)} run(s); kept {kept + 1}: {rows[kept]['gripper']}, approach {rows[kept]['label']}"]
     for i, t in enumerate(rows):
-        what = (f"{t['grasp_id']} epsilon {t['epsilon']:.4g}" + (f", verification {t['verdict']}" if t["verdict"] else "")
+        what = (f"{t['grasp_id']} epsilon {t['epsilon']:.4g}, robust {t['epsilon_p10']:.4g} (p_fc {t['p_fc']:.2f})"
+                + (f", verification {t['verdict']}" if t["verdict"] else "")
                 if t["outcome"] == "designed" else f"exit {t['exit_code']}")
         out.append(f"          {i + 1} {t['gripper']}, {t['label']}: {what}" + ("" if t["kept"] else f"; {t['why_not']}"))
     return out

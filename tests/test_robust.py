@@ -1,0 +1,59 @@
+"""Robustness of a grasp set under pose error (grasp.robust): p_fc and the 10th-percentile
+epsilon against cases whose answer is known."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import PARTS
+
+from gafd_cad.arrange import arrange
+from gafd_cad.grasp import quality, robust, wrench
+from gafd_cad.occ import build, step
+from gafd_cad.options import Options
+
+Z = np.array([0.0, 0.0, 1.0])
+X = np.array([1.0, 0.0, 0.0])
+
+
+def _nominal(arr, P, N):
+    return quality.hull_epsilon(wrench.model_wrenches(arr.contact, P, -N, arr.part.center_of_mass_mm).reshape(-1, 6))
+
+
+def _robust(arr, P, N, error, seed=0):
+    c = arr.cloud
+    return robust.robustness(P, N, "external", (1, 2), X, Z, c.mesh_nodes, c.mesh_triangles, c.mesh_normals,
+                             arr.part.center_of_mass_mm, arr.contact, error, seed)
+
+
+@pytest.fixture(scope="module")
+def ball():
+    return arrange(Options(part=PARTS / "ping_pong_ball.step"))
+
+
+def test_a_sphere_held_across_its_centre_keeps_force_closure(ball):
+    P, N = np.array([[-20.0, 0, 0], [20.0, 0, 0]]), np.array([[-1.0, 0, 0], [1.0, 0, 0]])
+    nominal = _nominal(ball, P, N)
+    r = _robust(ball, P, N, (2.0, 5.0))
+    # 2 mm off on a 20 mm sphere tilts the normals by asin(2/20) = 5.7 deg, well inside atan(0.6) = 31 deg
+    assert r.p_fc == 1.0 and r.samples == robust.SAMPLES
+    assert 0.5 * nominal < r.epsilon_p10 < nominal
+    # no pose error: the nominal grasp, sample for sample
+    assert _robust(ball, P, N, (0.0, 0.0)).epsilon_p10 == pytest.approx(nominal, rel=1e-3)
+    assert _robust(ball, P, N, (2.0, 5.0)) == r  # seeded
+
+
+def test_a_set_near_an_edge_loses_force_closure_when_the_part_slides(tmp_path):
+    f = tmp_path / "block.step"
+    step.write_step([step.Component("block", build.box(np.zeros(3), np.array([20.0, 20.0, 10.0])))], f)
+    arr = arrange(Options(part=f))
+    # the two side faces x = 0 and x = 20, 0.5 mm from the edge at y = 20
+    P, N = np.array([[0.0, 19.5, 5.0], [20.0, 19.5, 5.0]]), np.array([[-1.0, 0, 0], [1.0, 0, 0]])
+    assert _nominal(arr, P, N) > 0
+    r = _robust(arr, P, N, (2.0, 5.0))
+    # the fingers miss the part once it slides more than 0.5 mm towards -y: about 3/8 of the
+    # +-2 mm samples, give or take the turn
+    assert 0.3 < r.p_fc < 0.9 and r.epsilon_p10 == 0.0
+    # the same set in the middle of the faces keeps it
+    mid = _robust(arr, np.array([[0.0, 10.0, 5.0], [20.0, 10.0, 5.0]]), N, (2.0, 5.0))
+    assert mid.p_fc == 1.0 and mid.epsilon_p10 > 0
