@@ -24,7 +24,7 @@ from .arrange.sample import select_points
 from .design import aside, envelope, loop, payload, pose
 from .design.loop import Attempt, Design
 from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError, UsageError
-from .grasp import synthesis
+from .grasp import robust, synthesis
 from .grasp.ranking import GraspCandidate, Synthesis, candidates
 from .kinds import ContactKind, GraspChoice, GraspType, Method, Outcome
 from .options import DEFAULTS, DesignOptions, Options
@@ -179,6 +179,12 @@ def _design_options(opts: Options) -> DesignOptions:
     return opts.design
 
 
+def pose_error(opts: Options) -> tuple[float, float]:
+    """(mm, deg) of the part's pose error: --pose-error, else twice --position-error and 5 deg
+    (the verification's default too)."""
+    return opts.pose_error or (2.0 * opts.design.position_error_mm, 5.0)
+
+
 def verify_options(opts: Options):
     from .verify.stage import VerifyOptions
 
@@ -303,7 +309,8 @@ def _write_design(tmp: Path, opts: Options, arr: Arrangement, d: Design, rep: di
     export.write_params(tmp, export.params_document(d, arr, opts.obstacles))
     clash_doc = export.clash_document(d)
     export.write_clash(tmp, clash_doc)
-    report.add_design(rep, opts, arr, d, fingers, clash_doc, metrics.evaluate(arr, d), offered, syn)
+    rb = robust.of_design(d, arr, pose_error(opts), opts.seed)
+    report.add_design(rep, opts, arr, d, fingers, clash_doc, metrics.evaluate(arr, d), offered, syn, rb.to_dict())
     return clash_doc
 
 

@@ -119,17 +119,14 @@ def grippers(opts: Options) -> list[str | None]:
     return list(available_grippers())
 
 
-def _row(gripper: str, approach: str, label: str, opts: Options, res) -> Tried:
-    from .grasp import robust
-
+def _row(gripper: str, approach: str, label: str, res) -> Tried:
     rep = res.report
     v = rep.get("verification") or {}
     vol = sum(f["volume_mm3"] for f in rep["design"]["fingers"])
-    error = opts.pose_error or (2.0 * opts.design.position_error_mm, 5.0)
-    r = robust.of_design(res.design, res.arrangement, error, opts.seed)
+    r = rep["design"]["robustness"]
     return Tried(gripper, approach, label, 0, f"designed {rep['design']['grasp_id']}", v.get("verdict"),
                  v.get("lower_bound"), v.get("success_rate"), rep["design"]["epsilon"], vol, rep["design"]["grasp_id"],
-                 r.p_fc, r.epsilon_p10)
+                 r["p_fc"], r["epsilon_p10"])
 
 
 def why_lost(t: Tried, best: Tried) -> str:
@@ -171,7 +168,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress=None):
                 except EXPECTED as e:
                     tried.append((Tried(shown, approach, label, int(e.exit_code), str(e)), None))
                     continue
-                tried.append((_row(shown, approach, label, o, res), res))
+                tried.append((_row(shown, approach, label, res), res))
             good = [tr for tr in tried[first:] if tr[0].passes]
             if good and kept is None and opts.gripper == "auto":  # the first gripper of the library that passes
                 kept = max(good, key=lambda tr: tr[0].score())

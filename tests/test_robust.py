@@ -57,3 +57,12 @@ def test_a_set_near_an_edge_loses_force_closure_when_the_part_slides(tmp_path):
     # the same set in the middle of the faces keeps it
     mid = _robust(arr, np.array([[0.0, 10.0, 5.0], [20.0, 10.0, 5.0]]), N, (2.0, 5.0))
     assert mid.p_fc == 1.0 and mid.epsilon_p10 > 0
+
+
+def test_the_design_run_reports_its_set_under_pose_error(ball_run):
+    out, rep, r = ball_run
+    rb, d = rep["design"]["robustness"], rep["design"]
+    # the ball's designed pair runs through its centre: it keeps force closure under +-2 mm / +-5 deg
+    assert (rb["pose_error_mm"], rb["pose_error_deg"]) == (2.0, 5.0) and rb["samples"] == robust.SAMPLES
+    assert rb["p_fc"] == 1.0 and 0.5 * d["epsilon"] < rb["epsilon_p10"] <= d["epsilon"]
+    assert f"robust    {d['grasp_id']} under +-2 mm / +-5 deg of pose error: force closure in 100 %" in r.stdout

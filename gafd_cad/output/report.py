@@ -146,9 +146,10 @@ def build(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: Synthesi
 
 
 def add_design(rep: dict, opts: Options, arr: Arrangement, d: Design, fingers: list[dict], clash_doc: dict,
-               metrics: dict, candidates: int, syn: Synthesis) -> None:
+               metrics: dict, candidates: int, syn: Synthesis, robustness: dict | None = None) -> None:
     """The design, clash and payload sections (``fingers``: :func:`.export.write_fingers`;
-    ``candidates``: how many grasp sets the design loop was offered)."""
+    ``candidates``: how many grasp sets the design loop was offered; ``robustness``: the designed
+    set under pose error, :mod:`..grasp.robust`)."""
     lay = d.layout
     rep["design"] = {
         "method": opts.method,
@@ -161,6 +162,7 @@ def add_design(rep: dict, opts: Options, arr: Arrangement, d: Design, fingers: l
         "tip_mm": dict(zip(("width", "height", "depth_in"), lay.tip)),
         "section_mm": dict(zip(("thickness", "width"), lay.section)),
         "candidates": {"ranked": candidates, "force_closure_sets": syn.force_closure_sets},
+        "robustness": robustness,
         "files": ["finger_1.step", "finger_2.step", "assembly.step", "finger_1.stl", "finger_2.stl", "params.yaml",
                   "clash_report.json", "clash_report.md"],
     }
@@ -232,6 +234,11 @@ def summary(report: dict) -> str:
     if d:
         lines.append(f"design    {d['grasp_id']} after {d['attempts']} attempt(s): clash {report['clash']['verdict']}; "
                      + ", ".join(f"{f['file']} {f['mass_g']:.1f} g, {f['length_mm']:.1f} mm" for f in d["fingers"]))
+        rb = d.get("robustness")
+        if rb:
+            lines.append(f"robust    {d['grasp_id']} under +-{rb['pose_error_mm']:g} mm / +-{rb['pose_error_deg']:g} deg of "
+                         f"pose error: force closure in {100 * rb['p_fc']:.0f} % of {rb['samples']} samples, epsilon "
+                         f"10th percentile {rb['epsilon_p10']:.4g} (nominal {d['epsilon']:.4g})")
     if report.get("payload"):
         pl = report["payload"]
         lines.append(f"payload   needs {pl['required_force_n']:.3g} N of {pl['gripper_force_n']:.0f} N "
