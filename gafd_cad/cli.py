@@ -163,7 +163,8 @@ def _verify(argv: list[str]) -> int:
                          seed=args.seed, grip_force_n=args.grip_force, workers=args.workers,
                          reuse=not args.fresh)
     show = not (args.json or args.quiet) and sys.stderr.isatty()
-    v = verify_folder(args.out, opts, args.use_scene, _Bars(show)("verify"))
+    bars = _Bars(show)
+    v = verify_folder(args.out, opts, args.use_scene, bars("verify"), bars("collision geometry"))
     if args.json:
         print(json.dumps(v.summary, indent=2, default=str))
     elif not args.quiet:

@@ -200,7 +200,8 @@ def _verify(opts: Options, arr: Arrangement, design: Design, progress):
 
     log.info("verification: %s", design.grasp.id)
     inp = inputs.from_design(arr, design, arr.finger_material.density_g_cm3)
-    return stage.verify(inp, verify_options(opts), progress(f"verify {design.grasp.id}"))
+    return stage.verify(inp, verify_options(opts), progress(f"verify {design.grasp.id}"),
+                        geometry_progress=progress(f"collision geometry {design.grasp.id}"))
 
 
 def _acceptor(opts: Options, arr: Arrangement, checked: dict, progress):

@@ -73,6 +73,8 @@ def test_progress_bars_on_a_terminal_only(tmp_path):
     code, out, err = _run_on_a_terminal([PARTS / "ping_pong_ball.step", "-o", tmp_path / "t", "--no-html"], tmp_path)
     assert code == 0
     assert "gafd-cad: grasp sets" in err and "gafd-cad: design attempts" in err
+    # the verification: a bar over the collision bodies (part, fingers, then the finer pass), then the picks
+    assert "gafd-cad: collision geometry GS-" in err and "gafd-cad: verify GS-" in err
     # not a terminal (the pipe of run_cli): no bars
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", tmp_path / "p", "--no-html", "--no-verify")
     assert r.returncode == 0 and "grasp sets" not in r.stderr

@@ -60,7 +60,8 @@ def load_scene(out: Path) -> tuple[Scene, PickSpec, float, SimSettings]:
     return sc, spec, force, settings
 
 
-def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progress=None) -> Verification:
+def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progress=None,
+                  geometry_progress=None) -> Verification:
     out = Path(out)
     inp = from_folder(out)
     check_payload(inp)
@@ -72,7 +73,7 @@ def verify_folder(out: Path, opts: VerifyOptions, use_scene: bool = False, progr
         w = grip_force_warning(opts.grip_force_n, inp.grip_force_min_n, inp.grip_force_max_n, inp.gripper_name)
         if w:
             warnings.append(w)
-    v = verify(inp, opts, progress, scene=scene[0] if scene else None)
+    v = verify(inp, opts, progress, scene=scene[0] if scene else None, geometry_progress=geometry_progress)
     write_into(out, v, v.spec, v.summary["grip_force_n"], warnings)
     for w in warnings:  # once the run is through: a failed run's one line is its error
         log.warning("warning: %s", w)

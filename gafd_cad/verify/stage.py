@@ -90,10 +90,31 @@ def regions(inp: SimInputs, error=(2.0, 5.0), margin: float = 1.0) -> list[tuple
     return out
 
 
-def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0)):
+def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0), step=None):
+    """The collision bodies of the part and the fingers; ``step()`` after each (a progress bar:
+    on a machined part each can take a minute)."""
     part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error), error_mm)
-    fingers = [pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm) for f in inp.fingers]
+    if step:
+        step()
+    fingers = []
+    for f in inp.fingers:
+        fingers.append(pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm))
+        if step:
+            step()
     return part, fingers
+
+
+def _counter(progress, total: int):
+    """A step() that moves ``progress(done, total)`` on by one; None without a bar."""
+    if progress is None:
+        return None
+    done = [0]
+    progress(0, total)
+
+    def step():
+        done[0] += 1
+        progress(done[0], total)
+    return step
 
 
 _WORK: dict = {}
@@ -133,15 +154,21 @@ def _errors(opts: VerifyOptions, inp: SimInputs) -> list[PoseError]:
     return [PoseError(0.0, 0.0, 0.0)] + [PoseError.sample(rng, mm, opts.pose_error_deg) for _ in range(opts.trials)]
 
 
-def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None, scene=None) -> Verification:
-    """Verify one design in simulation (``scene``: a model to run as it is, e.g. one a user edited)."""
+def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None, scene=None,
+           geometry_progress=None) -> Verification:
+    """Verify one design in simulation (``scene``: a model to run as it is, e.g. one a user edited;
+    ``progress(done, total)`` over the picks, ``geometry_progress`` over the collision bodies)."""
     import mujoco
 
     t0 = time.perf_counter()
     force = opts.grip_force_n if opts.grip_force_n is not None else max(inp.grip_force_min_n, inp.payload_force_n)
     spec = PickSpec.of(inp)
+    step = None
     if scene is None:
-        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg))
+        passes = 2 if opts.refine_trials > 0 else 1  # the refine pass builds them again, twice finer
+        step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
+        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
+                                 step)
         sc = build(inp, part, fingers, opts.settings, force)
         bodies = [part] + fingers
     else:
@@ -174,7 +201,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     k = sum(r.outcome == "success" for r in runs)
     n = len(runs)
     rate = k / n if n else float(nominal.outcome == "success")
-    refine = _refine(inp, opts, force, spec, errors, results, workers) if opts.refine_trials > 0 and bodies else None
+    refine = _refine(inp, opts, force, spec, errors, results, workers, step) \
+        if opts.refine_trials > 0 and bodies else None
     fidelity = {
         "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
         "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
@@ -235,10 +263,10 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
     return got[:len(trials)], got[len(trials):], len(todo)
 
 
-def _refine(inp, opts, force, spec, errors, results, workers) -> dict:
+def _refine(inp, opts, force, spec, errors, results, workers, step=None) -> dict:
     """The first ``refine_trials`` trials again with a twice finer collision geometry."""
     part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
-                             (_error_mm(opts, inp), opts.pose_error_deg))
+                             (_error_mm(opts, inp), opts.pose_error_deg), step)
     sc = build(inp, part, fingers, opts.settings, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
     store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
