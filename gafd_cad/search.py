@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GafdError, NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError
+from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError
 from .options import DEFAULT_GRIPPER, Options
 from .output.outdir import OutputFolder, inside
 from .output.report import direction_name
@@ -125,7 +125,7 @@ def _row(gripper: str, approach: str, label: str, res) -> Tried:
     vol = sum(f["volume_mm3"] for f in rep["design"]["fingers"])
     r = rep["design"]["robustness"]
     return Tried(gripper, approach, label, 0, f"designed {rep['design']['grasp_id']}", v.get("verdict"),
-                 v.get("lower_bound"), v.get("success_rate"), rep["design"]["epsilon"], vol, rep["design"]["grasp_id"],
+                 v.get("wilson_lower_95"), v.get("success_rate"), rep["design"]["epsilon"], vol, rep["design"]["grasp_id"],
                  r["p_fc"], r["epsilon_p10"])
 
 
@@ -267,4 +267,4 @@ def _put_html(page: str, record: dict) -> str:
     return page.replace(anchor, sec + anchor, 1) if anchor in page else page.replace("</body>", sec + "</body>", 1)
 
 
-__all__ = ["GafdError", "NoDesignAnyWay", "Tried", "directions", "grippers", "run", "wanted"]
+__all__ = ["NoDesignAnyWay", "Tried", "directions", "grippers", "run", "wanted"]

@@ -86,3 +86,21 @@ def test_side_approach_without_auto_is_one_line(tmp_path):
     block = _box(tmp_path, "block", (20, 30, 60))
     out = tmp_path / "out"
     one_line_error(run_cli(block, "--side-approach", "-o", out), 2, r"--side-approach .* --approach auto", out)
+
+
+def test_a_run_is_scored_by_its_verification_as_the_stage_reports_it():
+    """The score reads the verification section as the stage writes it (its Wilson bound is
+    ``wilson_lower_95``): a run that passes outranks one that fails, the higher bound the lower."""
+    from types import SimpleNamespace
+
+    from gafd_cad.search import _row
+
+    def run(verdict, bound, eps):
+        rep = {"verification": {"verdict": verdict, "wilson_lower_95": bound, "success_rate": 1.0},
+               "design": {"grasp_id": "GS-1", "epsilon": eps, "fingers": [{"volume_mm3": 100.0}],
+                          "robustness": {"p_fc": 1.0, "epsilon_p10": eps}}}
+        return _row("g", "above", "above (+Z)", SimpleNamespace(report=rep))
+
+    a, b, c = run("pass", 0.93, 0.01), run("pass", 0.80, 0.05), run("fail", 0.50, 0.09)
+    assert a.lower_bound == 0.93 and a.to_dict()["lower_bound"] == 0.93
+    assert a.score() > b.score() > c.score()

@@ -120,7 +120,7 @@ def _roll_axis(members: list[dict]) -> np.ndarray | None:
     return None
 
 
-def _along(m: dict, axis: np.ndarray, nodes: np.ndarray, com: np.ndarray, tol: float) -> float:
+def _along(m: dict, axis: np.ndarray, nodes: np.ndarray, com: np.ndarray) -> float:
     """How far the centre of mass lies inside the ends of a member's contact along ``axis``."""
     s = nodes[m["touching"]] @ axis
     c = float(com @ axis)
@@ -220,7 +220,7 @@ def stable_poses(cloud: PointCloud, com_W: np.ndarray, rules: DesignRules = RULE
             axis = _roll_axis(members)
             tip = None
             if axis is not None:  # rolls about one axis: it tips over the nearer end of its contact line
-                tip = float(np.degrees(np.arctan2(max(min(_along(m, axis, nodes, com, touch_tol) for m in members),
+                tip = float(np.degrees(np.arctan2(max(min(_along(m, axis, nodes, com) for m in members),
                                                       0.0), best["hcom"])))
         else:
             tip = float(np.degrees(np.arctan2(max(best["d"], 0.0), best["hcom"])))
