@@ -116,6 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the table plane's position along the approach axis (default: the part's lowest point)")
     d.add_argument("--max-attempts", type=_positive_int, default=D["max_attempts"],
                    help=f"grasp sets tried before giving up ({D['max_attempts']})")
+    d.add_argument("--rank", choices=("robust", "epsilon"), default=D["rank"],
+                   help="the order the design loop tries the grasp sets: robust (default: epsilon_p10 under "
+                        "--pose-error and friction spread, weighed by the torque about the contacts) or epsilon "
+                        "(the nominal Ferrari-Canny epsilon, the seed's); Table 1 shows both")
+    d.add_argument("--robust-sets", type=_positive_int, default=D["robust_sets"], metavar="M",
+                   help=f"the best realisable sets by epsilon scored under pose error (default {D['robust_sets']})")
+    d.add_argument("--friction-sigma", type=_nonneg_float, default=D["friction_sigma"], metavar="S",
+                   help=f"spread of the friction coefficient in that score (default {D['friction_sigma']:g})")
     d.add_argument("--tip-size", type=_floats(2), metavar="W,H",
                    help="fingertip width (across the closing axis) and height (along the approach), mm")
     d.add_argument("--tip-depth", type=_positive_float, metavar="MM",
@@ -189,7 +197,8 @@ def options_from(args: argparse.Namespace) -> Options:
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
         approach=args.approach, side_approach=args.side_approach, rest=args.rest,
-        table_height_mm=args.table_height, max_attempts=args.max_attempts, design=design,
+        table_height_mm=args.table_height, max_attempts=args.max_attempts, rank=args.rank,
+        robust_sets=args.robust_sets, friction_sigma=args.friction_sigma, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
         pose_error=args.pose_error, min_success=args.min_success, require_verified=args.require_verified,

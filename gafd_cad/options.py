@@ -65,6 +65,11 @@ class Options:
     rest: str = "model"
     table_height_mm: float | None = None  # along the approach axis; default: the part's lowest point
     max_attempts: int = 20
+    #: the order the design loop tries the sets: "robust" (score under pose error, .design.robust_rank)
+    #: or "epsilon" (the nominal Ferrari-Canny epsilon, the seed's)
+    rank: str = "robust"
+    robust_sets: int = 200  # the best realisable sets by epsilon that the robust pass scores
+    friction_sigma: float = 0.1  # the spread of the friction coefficient in the robust pass (Dex-Net's)
     design: DesignOptions = field(default_factory=DesignOptions)
     safety_factor: float = 2.0
     acceleration_m_s2: float = 0.0

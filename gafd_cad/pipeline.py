@@ -21,15 +21,16 @@ import numpy as np
 
 from .arrange import Arrangement, arrange, plausible, rest
 from .arrange.sample import select_points
-from .design import aside, envelope, loop, payload, pose
+from .design import aside, envelope, loop, payload, pose, robust_rank
 from .design.loop import Attempt, Design
 from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError, UsageError
-from .grasp import robust, synthesis
+from .grasp import synthesis
 from .grasp.ranking import GraspCandidate, Synthesis, candidates
 from .kinds import ContactKind, GraspChoice, GraspType, Method, Outcome
-from .options import DEFAULTS, DesignOptions, Options
+from .options import DEFAULTS, DesignOptions, Options, resolve_workers
 from .output import report
 from .output.outdir import OutputFolder, inside
+from .verify.scene import SimSettings
 from .tolerances import RULES, TOL, Tolerances
 
 log = logging.getLogger(__name__)
@@ -83,7 +84,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     syn = synthesis.synthesize(pts, inward, arr.part.center_of_mass_mm, arr.contact, top_k=opts.top_k,
                                budget=opts.budget, rng=rng, grasp_filter=opts.grasp, kernel=opts.kernel,
                                workers=opts.workers, tol=tol, progress=progress("grasp sets"), mask=mask,
-                               mask_top_k=opts.max_attempts * RULES.offered_per_attempt)
+                               mask_top_k=_offered_count(opts))
     timings["grasp"] = time.perf_counter() - t
     log.info("grasp: %d sets, %d force closure, %d qhull calls, %.2f s", syn.sets_considered, syn.force_closure_sets,
              syn.hulls, timings["grasp"])
@@ -104,7 +105,17 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     outcome, verification = None, None
     if designing:
         t = time.perf_counter()
-        offered, payloads = _payloads(opts, arr, _offered(opts, arr, syn, sample_idx, setup, tol))
+        offered = _offered(opts, arr, syn, sample_idx, setup, tol)
+        ranking = None
+        if opts.method != Method.ENVELOPE:
+            t_r = time.perf_counter()
+            ranking = robust_rank.rank(arr, offered, setup, pose_error(opts), by=opts.rank, sets=opts.robust_sets,
+                                       seed=opts.seed, friction_sigma=opts.friction_sigma, tol=tol,
+                                       workers=resolve_workers(opts.workers), shake_g=SimSettings().shake_g)
+            offered = list(ranking.offered)
+            timings["robust"] = time.perf_counter() - t_r
+            report.add_robust(rep, ranking)
+        offered, payloads = _payloads(opts, arr, offered[:opts.max_attempts * RULES.offered_per_attempt], setup, tol)
         checked: dict = {}
         accept = _acceptor(opts, arr, checked, progress) if opts.verify and opts.require_verified else None
         outcome = loop.run(arr, offered, setup, _design_options(opts), opts.max_attempts, tol,
@@ -133,7 +144,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
         report.write_grasps(inside(tmp, "grasps.csv"), rep["grasps"], arr.contact.min_contacts)
         clash_doc = None
         if result.design is not None:
-            clash_doc = _write_design(tmp, opts, arr, result.design, rep, syn, len(offered))
+            clash_doc = _write_design(tmp, opts, arr, result.design, rep, syn, len(offered), ranking)
         if verification is not None:
             from .verify import outputs as vout
 
@@ -170,7 +181,23 @@ def _mark_ranking(rep: dict, opts: Options, syn: Synthesis, pts: np.ndarray, inw
             g["not_realisable"] = why
     designed = outcome.design.grasp.id if outcome.design is not None else None
     failed = {key: c.reason for key, c in payloads.items() if not c.ok}
-    rep["set_aside"] = [s.to_dict() for s in aside.set_aside(syn.ranked, screened, designed, outcome.attempts, failed)]
+    rep["set_aside"] = [s.to_dict() for s in aside.set_aside(syn.ranked, screened, designed, outcome.attempts, failed,
+                                                             _robust_below(rep, designed))]
+
+
+def _robust_below(rep: dict, designed: str | None) -> dict:
+    """--rank robust: the sets the robust ranking put after the designed one, with their figures."""
+    rk = rep.get("ranking")
+    if not rk or rk["rank"] != "robust" or designed is None:
+        return {}
+    rows = {g["id"]: g for g in rep["grasps"] if "robust_rank" in g}
+    mine = rows.get(designed) or next((t for t in rk["top"] if t["id"] == designed), None)
+    if mine is None:
+        return {}
+    return {gid: (f"ranked after it by robust score: {g['robust_score']:.4g} (p_fc {g['p_fc']:.2f}, epsilon_p10 "
+                  f"{g['epsilon_p10']:.4g}, torque share {g['torque_share']:.2f}) against {designed}'s "
+                  f"{mine.get('robust_score', mine.get('score', 0.0)):.4g}")
+            for gid, g in rows.items() if g["robust_rank"] > mine["robust_rank"]}
 
 
 def _design_options(opts: Options) -> DesignOptions:
@@ -282,26 +309,25 @@ def _opts_for(opts: Options, arr: Arrangement, setup: pose.Setup):
     return opts_for
 
 
-def _payloads(opts: Options, arr: Arrangement, offered: list[GraspCandidate]):
-    """The grip force the part needs against the gripper's (closing force for an external grasp,
-    opening force for an internal one), before any finger is built: the sets the gripper can
-    hold, and the check for each grasp type and contact count."""
-    checks = {}
-    for g in offered:
-        key = (g.type, len(g.points))
-        if key not in checks:
-            checks[key] = payload.check(arr.mass_g, arr.contact.mu, key[1], arr.gripper, g.type, opts.safety_factor,
-                                        opts.acceleration_m_s2)
-    held = [g for g in offered if checks[(g.type, len(g.points))].ok]
+def _payloads(opts: Options, arr: Arrangement, offered: list[GraspCandidate], setup: pose.Setup, tol: Tolerances):
+    """The grip force each offered set needs against the gripper's (closing force for an external
+    grasp, opening force for an internal one), before any finger is built: the sets the gripper can
+    hold, and the check of each set by id.  The check weighs the part's weight and the torque it
+    puts about the set's contacts (:mod:`.design.payload`)."""
+    shake = SimSettings().shake_g * payload.G
+    checks = {g.id: payload.check(arr.mass_g, arr.contact.mu, len(g.points), arr.gripper, g.type, opts.safety_factor,
+                                  opts.acceleration_m_s2, payload.set_geometry(arr, g, setup, tol), shake)
+              for g in offered}
+    held = [g for g in offered if checks[g.id].ok]
     if not held:
-        pl = checks[(offered[0].type, len(offered[0].points))]
+        pl = checks[offered[0].id]
         raise PayloadError(f"the {arr.gripper.name} cannot hold the part: {pl.reason}; choose a stronger gripper, a "
                            f"finger material with more friction or a lower --safety-factor")
     return held, checks
 
 
 def _write_design(tmp: Path, opts: Options, arr: Arrangement, d: Design, rep: dict, syn: Synthesis,
-                  offered: int) -> dict:
+                  offered: int, ranking: robust_rank.RobustRanking | None) -> dict:
     from .design import metrics
     from .output import export
 
@@ -310,9 +336,18 @@ def _write_design(tmp: Path, opts: Options, arr: Arrangement, d: Design, rep: di
     export.write_params(tmp, export.params_document(d, arr, opts.obstacles))
     clash_doc = export.clash_document(d)
     export.write_clash(tmp, clash_doc)
-    rb = robust.of_design(d, arr, pose_error(opts), opts.seed)
+    rb = ranking.figures.get(d.grasp.id) if ranking is not None else None
+    if rb is None:  # not among the sets the robust pass scored (the enveloping method's, or --robust-sets)
+        rb = robust_rank.of_design(arr, d, pose_error(opts), opts.seed, opts.friction_sigma)
     report.add_design(rep, opts, arr, d, fingers, clash_doc, metrics.evaluate(arr, d), offered, syn, rb.to_dict())
     return clash_doc
+
+
+def _offered_count(opts: Options) -> int:
+    """How many realisable sets the synthesis ranks for the design stage: what the loop may try,
+    and the robust pass's sets."""
+    tried = opts.max_attempts * RULES.offered_per_attempt
+    return tried if opts.method == Method.ENVELOPE else max(tried, opts.robust_sets)
 
 
 def check_options(opts: Options) -> None:
@@ -345,6 +380,12 @@ def check_options(opts: Options) -> None:
         except ValueError:
             raise UsageError(f"--approach must be above, +x, -y, +z ... or three numbers nx,ny,nz not all zero, got "
                              f"{opts.approach!r}") from None
+    if opts.rank not in ("robust", "epsilon"):
+        raise UsageError(f"--rank must be robust or epsilon, got {opts.rank!r}")
+    if opts.robust_sets < 1:
+        raise UsageError("--robust-sets must be at least 1")
+    if opts.friction_sigma < 0:
+        raise UsageError(f"--friction-sigma must be 0 or more, got {opts.friction_sigma:g}")
     if opts.top_k < 1:
         raise UsageError("--top must be at least 1")
     if opts.budget < 1:

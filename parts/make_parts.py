@@ -8,6 +8,11 @@
   four screw bosses inside.  It is exported lying upside down on its top, opening up
   (+Z), the way such caps sit in a tray after moulding, so that gafd-cad's default
   top-down approach reaches into the cavity for the internal grasp of the seed's Fig. 7a/8.
+- flange_hub.step: a pipe flange lying on its face, a d80 x 8 mm disc with four d9 bolt holes on a
+  d62 circle, and a d40 hub 56 mm tall above it, a d20 bore through both (about 85 g in ABS).  Its
+  centre of mass sits high in the hub, some 20 mm above the disc's mid-plane: a grasp across the
+  disc's rim puts the weight's torque about the contact line on the contacts' torsional friction
+  alone (issue 13's flange).
 - cube_20.step, cylinder_d30_h60.step: small parts for the tests.
 
 All dimensions in mm.  The STEP header carries a fixed time stamp, so regenerating gives
@@ -58,6 +63,15 @@ def emergency_lamp_cap() -> cq.Shape:
     return flipped.val()
 
 
+def flange_hub() -> cq.Shape:
+    disc = cq.Workplane("XY").circle(40.0).extrude(8.0)
+    hub = cq.Workplane("XY").workplane(offset=8.0).circle(20.0).extrude(56.0)
+    holes = cq.Workplane("XY").polarArray(31.0, 45.0, 360.0, 4).circle(4.5).extrude(8.0)
+    bore = cq.Workplane("XY").circle(10.0).extrude(64.0)
+    body = disc.union(hub).cut(holes).cut(bore).faces(">Z").edges().chamfer(1.0)
+    return body.val()
+
+
 def cube_20() -> cq.Shape:
     return cq.Solid.makeBox(20, 20, 20, pnt=cq.Vector(-10, -10, 0))
 
@@ -69,6 +83,7 @@ def cylinder_d30_h60() -> cq.Shape:
 PARTS = {
     "ping_pong_ball": ping_pong_ball,
     "emergency_lamp_cap": emergency_lamp_cap,
+    "flange_hub": flange_hub,
     "cube_20": cube_20,
     "cylinder_d30_h60": cylinder_d30_h60,
 }

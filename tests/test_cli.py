@@ -151,8 +151,10 @@ def test_mu_5_warns_on_stderr_and_in_the_report(tmp_path):
 def test_a_part_wider_than_the_opening_and_an_impossible_grip_force_warn(tmp_path):
     """A 120 x 110 mm plate with a 24 mm boss, for the Robotiq 2F-85 whose fingers span 97 mm
     (jaws open 85 mm, 6 mm plates): the run warns that an external grasp must find a narrower
-    section, and finds one on the boss (the screen drops the sets wider than the span); a
-    --grip-force below the template's minimum warns too."""
+    section, and finds one within the span (the screen drops the sets wider than the span: the
+    robust ranking, which prefers a contact line near the centre of mass, takes the plate's edge
+    and the boss's far face, 67 mm apart, over the boss alone); a --grip-force below the
+    template's minimum warns too."""
     from gafd_cad.occ import build, step
 
     part = tmp_path / "boss_plate.step"
@@ -170,7 +172,7 @@ def test_a_part_wider_than_the_opening_and_an_impossible_grip_force_warn(tmp_pat
     assert rep["clash"]["verdict"] == "clear"
     params = yaml.safe_load((tmp_path / "p" / "params.yaml").read_text())
     contacts = np.array([c["position_mm"] for c in params["grasp"]["contacts"]])
-    assert np.all(np.abs(contacts[:, :2]) <= 12.0 + 1e-6) and np.all(contacts[:, 2] > 6.0)  # on the boss
+    assert np.linalg.norm(contacts[1] - contacts[0]) <= 97.0 and np.all(contacts[:, 2] > 0.0)
     wide = [a for a in rep["set_aside"] if "along the closing axis, more than the 97 mm" in a["reason"]]
     assert wide and all(a["rule"] == "gripper" for a in wide)
     r = run_cli(BALL, "-o", tmp_path / "g", "--grip-force", "5", "--trials", "0", "--no-html")

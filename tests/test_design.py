@@ -127,7 +127,13 @@ def test_stl_is_watertight_in_mm(run):
 def test_payload_is_reported(ball_run):
     pl = ball_run[1]["payload"]
     m = pl["mass_kg"]
-    assert pl["required_force_n"] == pytest.approx(m * 9.81 * 2 / (0.6 * 2), rel=1e-9)
+    # the vendor's slip rule, and the torque-aware check of the set: the ball's pair passes through
+    # its centre, so no more than the slip rule up to the limit surface's inscription
+    assert pl["vendor_rule_force_n"] == pytest.approx(m * 9.81 * 2 / (0.6 * 2), rel=1e-9)
+    assert pl["vendor_rule_force_n"] <= pl["required_force_n"] <= 1.15 * pl["vendor_rule_force_n"]
+    assert pl["com_to_axis_mm"] < 0.5 and pl["shake_m_s2"] == pytest.approx(2 * 9.81)
+    # the verification's shake (2 g along each hand axis on top of the weight, S 1): up to 3 g
+    assert 2.9 * pl["required_force_n"] / 2 <= pl["shake_force_n"] <= 3.45 * pl["required_force_n"] / 2
     assert pl["ok"] and pl["gripper_force_n"] == 235
 
 

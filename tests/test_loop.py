@@ -124,7 +124,7 @@ def test_set_aside_names_each_rule_in_rank_order():
     screened = ["closing axis 40.0 deg out of the plane", None, None, None, None]
     attempts = [loop.Attempt("GS-11", 1, 0.8, Outcome.CLASH, "finger_1 vs housing: 3 mm3 at grasp pose"),
                 loop.Attempt("GS-13", 2, 0.6, Outcome.DESIGNED, "clear")]
-    payload = {(inn, 2): "it needs 90 N of opening force, more than 60 N"}
+    payload = {"GS-12": "it needs 90 N of opening force, more than 60 N"}
     out = aside.set_aside(ranked, screened, "GS-13", attempts, payload)
     assert [(s.grasp_id, s.rank, s.rule) for s in out] == [("GS-10", 1, aside.GRIPPER), ("GS-11", 2, aside.ATTEMPT),
                                                            ("GS-12", 3, aside.PAYLOAD)]
@@ -133,5 +133,9 @@ def test_set_aside_names_each_rule_in_rank_order():
     # nothing designed: every ranked set is listed, the untried one as such
     none = aside.set_aside(ranked, screened, None, attempts[:1], payload)
     assert [s.rule for s in none] == [aside.GRIPPER, aside.ATTEMPT, aside.PAYLOAD, aside.NOT_TRIED, aside.NOT_TRIED]
+    # --rank robust: a set the robust score put after the designed one says so
+    robust = aside.set_aside(ranked, [None] * 5, "GS-13", attempts, {}, {"GS-12": "ranked after it by robust score"})
+    assert [(s.grasp_id, s.rule) for s in robust] == [("GS-10", aside.NOT_TRIED), ("GS-11", aside.ATTEMPT),
+                                                       ("GS-12", aside.ROBUST)]
     lines = aside.summary_lines(none, shown=2)
     assert len(lines) == 3 and lines[2] == "and 3 more (1 payload, 2 not tried; report.json set_aside lists them)"

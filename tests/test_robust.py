@@ -66,3 +66,34 @@ def test_the_design_run_reports_its_set_under_pose_error(ball_run):
     assert (rb["pose_error_mm"], rb["pose_error_deg"]) == (2.0, 5.0) and rb["samples"] == robust.SAMPLES
     assert rb["p_fc"] == 1.0 and 0.5 * d["epsilon"] < rb["epsilon_p10"] <= d["epsilon"]
     assert f"robust    {d['grasp_id']} under +-2 mm / +-5 deg of pose error: force closure in 100 %" in r.stdout
+
+
+def test_the_ranking_is_reported_both_ways(ball_run):
+    """report.json ``ranking`` and each scored row of ``grasps``, grasps.csv's columns, Table 1's
+    two orders side by side, and the designed set's figures from the same pass."""
+    import csv
+
+    out, rep, r = ball_run
+    rk, d = rep["ranking"], rep["design"]
+    assert rk["rank"] == "robust" and rk["samples"] == robust.SAMPLES and rk["friction_sigma"] == robust.FRICTION_SIGMA
+    assert rk["ray_caster"] == "embree" and 0 < rk["sets"] <= 200
+    top = rk["top"]
+    assert [t["robust_rank"] for t in top] == list(range(1, len(top) + 1))
+    scores = [t["score"] for t in top]
+    assert scores == sorted(scores, reverse=True)
+    for t in top:
+        assert t["score"] == pytest.approx(t["epsilon_p10"] * t["torque_share"])
+        assert 0.0 <= t["p_fc"] <= 1.0 and 0.0 < t["torque_share"] <= 1.0
+    scored = [g for g in rep["grasps"] if "p_fc" in g]
+    assert scored, "no set of Table 1 was scored"
+    rows = {row["set_id"]: row for row in csv.DictReader((out / "grasps.csv").open())}
+    for g in scored:
+        row = rows[g["id"]]
+        assert float(row["p_fc"]) == pytest.approx(g["p_fc"]) and int(row["robust_rank"]) == g["robust_rank"]
+        assert float(row["epsilon_p10"]) == pytest.approx(g["epsilon_p10"], rel=1e-6)
+    # the designed set is the robust order's first that the loop could build; its figures are the pass's
+    mine = next(t for t in top if t["id"] == d["grasp_id"])
+    assert d["robustness"]["p_fc"] == mine["p_fc"] and d["robustness"]["epsilon_p10"] == mine["epsilon_p10"]
+    page = (out / "report.html").read_text()
+    assert "By nominal epsilon (the seed's Table 1)" in page and "By robust score (realisable sets)" in page
+    assert f"ranking   by robust; the robust pass scored {rk['sets']} sets" in r.stdout

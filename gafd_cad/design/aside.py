@@ -19,7 +19,7 @@ from ..tolerances import RULES, TOL, DesignRules, Tolerances
 from .loop import Attempt
 from .pose import Infeasible, Setup, place, screen, screen_reason
 
-GRIPPER, PAYLOAD, ATTEMPT, NOT_TRIED = "gripper", "payload", "attempt", "not tried"
+GRIPPER, PAYLOAD, ATTEMPT, ROBUST, NOT_TRIED = "gripper", "payload", "attempt", "robust rank", "not tried"
 
 
 @dataclass(frozen=True)
@@ -59,10 +59,11 @@ def realisable(ranked: Sequence[RankedSet], points: np.ndarray, inward: np.ndarr
 
 
 def set_aside(ranked: Sequence[RankedSet], screened: Sequence[str | None], designed_id: str | None,
-              attempts: Sequence[Attempt], payload_reasons: dict) -> list[SetAside]:
+              attempts: Sequence[Attempt], payload_reasons: dict, robust_below: dict | None = None) -> list[SetAside]:
     """The sets of ``ranked`` above the designed one (all of them when none was designed), each
-    with its rule.  ``payload_reasons``: grasp type and contact count -> the payload check's
-    reason where the grip force cannot hold such a set."""
+    with its rule.  ``payload_reasons``: set id (``GS-n``) -> the payload check's reason where the grip
+    force cannot hold that set; ``robust_below``: set id -> why the robust ranking put it after the
+    designed set (``--rank robust``)."""
     tried = {a.grasp_id: a for a in attempts}
     out = []
     for r, why in zip(ranked, screened):
@@ -74,8 +75,10 @@ def set_aside(ranked: Sequence[RankedSet], screened: Sequence[str | None], desig
             rule, reason = GRIPPER, f"the gripper cannot realise it: {why}"
         elif a is not None:
             rule, reason = ATTEMPT, f"design attempt {a.outcome}: {a.reason}"
-        elif (r.type, len(r.samples)) in payload_reasons:
-            rule, reason = PAYLOAD, f"the grip force cannot hold it: {payload_reasons[(r.type, len(r.samples))]}"
+        elif gid in payload_reasons:
+            rule, reason = PAYLOAD, f"the grip force cannot hold it: {payload_reasons[gid]}"
+        elif robust_below and gid in robust_below:
+            rule, reason = ROBUST, robust_below[gid]
         else:
             rule, reason = NOT_TRIED, "not tried: the design loop stopped before it (--max-attempts)"
         out.append(SetAside(gid, r.rank, r.epsilon, rule, reason))

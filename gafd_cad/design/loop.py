@@ -179,7 +179,7 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
         progress=None, opts_for: Callable | None = None, payloads: dict | None = None,
         accept: Callable | None = None) -> LoopResult:
     """Fig. 2's loop: the best set first; on an infeasible set, a failed OpenCascade operation or a
-    clash, the next one.  ``payloads``: the payload check by (grasp type, contact count);
+    clash, the next one.  ``payloads``: the payload check by grasp set id (``GS-n``);
     ``accept(design)``: None, or why a clash-free design does not do (the verification)."""
     from ..occ import OCC_ERRORS
 
@@ -201,7 +201,7 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
             continue
         laid_out += 1
         try:
-            pl = (payloads or {}).get((g.type, len(g.points)))
+            pl = (payloads or {}).get(g.id)
             d = build_design(g, arr, setup, o, pose, part_C, lay, tol, pl)
             notes = d.notes
             bad = [p for p in d.pairs if p.verdict == Verdict.CLASH]

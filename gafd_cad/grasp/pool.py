@@ -106,3 +106,22 @@ class KernelPool:
             return _hull_task(combos)
         parts = [combos[k:k + TASK] for k in range(0, len(combos), TASK)]
         return np.concatenate(list(self.pool.map(_hull_task, parts)))
+
+
+def _blocks_task(args) -> np.ndarray:
+    blocks, tol = args
+    return np.array([quality.hull_epsilon(b.reshape(-1, 6), tol) for b in blocks])
+
+
+def hull_epsilons(blocks: np.ndarray, workers: int, tol) -> np.ndarray:
+    """Epsilon (``-inf``: not force closure) of each wrench set of ``blocks`` (s, k, w, 6) on
+    ``workers`` processes (inline for 1, or for few sets)."""
+    blocks = np.asarray(blocks, dtype=float)
+    if workers <= 1 or len(blocks) <= 4 * TASK:
+        return _blocks_task((blocks, tol)) if len(blocks) else np.empty(0)
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    parts = [(blocks[k:k + 4 * TASK], tol) for k in range(0, len(blocks), 4 * TASK)]
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent) as pool:
+        return np.concatenate(list(pool.map(_blocks_task, parts)))

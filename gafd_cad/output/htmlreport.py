@@ -183,13 +183,38 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
     k = c["min_contacts"]
     designed = (report.get("design") or {}).get("grasp_id")
     judged = any("realisable" in g for g in report["grasps"])
+    scored = any("p_fc" in g for g in report["grasps"])
+
+    def fig(g, key, f="{:.4g}"):
+        return f.format(g[key]) if key in g else "-"
     rows = [[g["rank"], g["id"], *[f"P-{x['point_id']}" for x in g["contacts"]], *[f"S-{x['face_id']}" for x in g["contacts"]],
              g["type"], f"{g['epsilon']:.6g}",
-             *([("designed" if g["id"] == designed else "yes" if g.get("realisable") else "no")] if judged else [])]
+             *([("designed" if g["id"] == designed else "yes" if g.get("realisable") else "no")] if judged else []),
+             *([fig(g, "p_fc", "{:.2f}"), fig(g, "epsilon_p10"), fig(g, "robust_rank", "{}")] if scored else [])]
             for g in report["grasps"]]
-    parts.append(_table(rows, ["rank", "grasp set", *[f"point {i + 1}" for i in range(k)],
-                               *[f"surface {i + 1}" for i in range(k)], "type", "epsilon",
-                               *(["gripper can realise"] if judged else [])]))
+    table1 = _table(rows, ["rank", "grasp set", *[f"point {i + 1}" for i in range(k)],
+                           *[f"surface {i + 1}" for i in range(k)], "type", "epsilon",
+                           *(["gripper can realise"] if judged else []),
+                           *(["p_fc", "epsilon p10", "robust rank"] if scored else [])])
+    rk = report.get("ranking")
+    if rk:
+        rows = [[t["robust_rank"], t["id"] + (" (designed)" if t["id"] == designed else ""), t["epsilon_rank"],
+                 fig(t, "p_fc", "{:.2f}"), fig(t, "epsilon_p10"), fig(t, "torque_share", "{:.2f}"), fig(t, "score")]
+                for t in rk["top"]]
+        parts.append('<div style="display:flex;gap:2em;flex-wrap:wrap;align-items:flex-start">'
+                     f"<div><h3>By nominal epsilon (the seed's Table 1)</h3>{table1}</div>"
+                     f"<div><h3>By robust score (realisable sets)</h3>"
+                     + _table(rows, ["robust rank", "grasp set", "rank among realisable by epsilon", "p_fc",
+                                     "epsilon p10", "torque share", "score"]) + "</div></div>")
+        parts.append(f"<p>The design loop tried the sets by <b>{html.escape(rk['rank'])}</b>. The robust pass scored the "
+                     f"{rk['sets']} best realisable sets by epsilon on {rk['samples']} samples of the part's pose "
+                     f"(+-{rk['pose_error_mm']:g} mm in the table plane, +-{rk['pose_error_deg']:g} deg about the approach) "
+                     f"and of the friction coefficient (sigma {rk['friction_sigma']:g}): p_fc is "
+                     f"the share of samples that keep force closure, epsilon p10 the 10th percentile of epsilon, the "
+                     f"torque share the grip force the weight needs by slip alone over the force it needs with its "
+                     f"torque about the contacts; score = epsilon p10 x torque share.</p>")
+    else:
+        parts.append(table1)
     aside = report.get("set_aside") or []
     if aside:
         frm = report["design"]["approach_from"]
@@ -217,12 +242,18 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
         parts.append(_table(rows, ["grasp set", "rank among realisable", "epsilon", "outcome", "reason"]))
         pl = report["payload"]
         parts.append("<h2>Payload check</h2>")
+        def opt(key, f="{:.3g}"):
+            return "-" if pl.get(key) is None else f.format(pl[key])
         parts.append(_table([[f"{pl['mass_kg'] * 1000:.1f} g", pl["mu"], pl["contacts"], pl["safety_factor"],
-                              pl["acceleration_m_s2"], f"{pl['required_force_n']:.3g}", f"{pl['gripper_force_n']:g}",
+                              pl["acceleration_m_s2"], opt("com_to_axis_mm", "{:.1f}"), opt("vendor_rule_force_n"),
+                              f"{pl['required_force_n']:.3g}", opt("shake_force_n"), f"{pl['gripper_force_n']:g}",
                               "ok" if pl["ok"] else pl["reason"]]],
-                            ["mass", "mu", "contacts", "safety factor", "acceleration m/s2", "required N",
-                             "gripper N", "verdict"]))
-        parts.append(f"<p>Rule: {html.escape(pl['rule'])}.</p>")
+                            ["mass", "mu", "contacts", "safety factor", "acceleration m/s2",
+                             "centre of mass to contact line mm", "slip rule N", "required N",
+                             "verification shake N", "gripper N", "verdict"]))
+        parts.append(f"<p>Rule: {html.escape(pl['rule'])}; the slip rule, which ignores the torque, is "
+                     f"F >= m (g + a) S / (mu n). The verification grips with the template's minimum, this check's "
+                     f"force or what its shake needs (S 1), whichever is most.</p>")
     parts.append("<h2>Timings</h2>")
     parts.append(_table([[k_, f"{v:.2f}"] for k_, v in report.get("timings_s", {}).items()], ["stage", "seconds"]))
     warnings = report.get("warnings") or []

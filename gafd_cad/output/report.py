@@ -52,11 +52,12 @@ def write_grasps(path: Path, rows: list[dict], k: int) -> None:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(["rank", "set_id", *[f"point_{i + 1}" for i in range(k)], *[f"surface_{i + 1}" for i in range(k)],
-                    "type", "epsilon", "realisable"])
+                    "type", "epsilon", "realisable", "p_fc", "epsilon_p10", "torque_share", "robust_rank"])
         for g in rows:
+            robust = [fmt(g[key]) if key in g else "" for key in ("p_fc", "epsilon_p10", "torque_share")]
             w.writerow([g["rank"], g["id"], *[f"P-{c['point_id']}" for c in g["contacts"]],
                         *[f"S-{c['face_id']}" for c in g["contacts"]], g["type"], fmt(g["epsilon"]),
-                        _yes_no(g.get("realisable"))])
+                        _yes_no(g.get("realisable")), *robust, g.get("robust_rank", "")])
 
 
 def rest_section(opts: Options, arr: Arrangement) -> dict:
@@ -145,6 +146,18 @@ def build(opts: Options, arr: Arrangement, sample_idx: np.ndarray, syn: Synthesi
     }
 
 
+def add_robust(rep: dict, ranking) -> None:
+    """The robust ranking (report.json ``ranking``; :class:`..design.robust_rank.RobustRanking`) and
+    each scored set's figures on its row of ``grasps`` (Table 1)."""
+    rep["ranking"] = ranking.to_dict()
+    rob_rank = {g: i + 1 for i, g in enumerate(ranking.robust_order)}
+    for g in rep["grasps"]:
+        r = ranking.figures.get(g["id"])
+        if r is not None:
+            g.update(p_fc=round(r.p_fc, 6), epsilon_p10=r.epsilon_p10, torque_share=round(r.torque_share, 6),
+                     robust_score=r.score, robust_rank=rob_rank[g["id"]])
+
+
 def add_design(rep: dict, opts: Options, arr: Arrangement, d: Design, fingers: list[dict], clash_doc: dict,
                metrics: dict, candidates: int, syn: Synthesis, robustness: dict | None = None) -> None:
     """The design, clash and payload sections (``fingers``: :func:`.export.write_fingers`;
@@ -222,6 +235,15 @@ def summary(report: dict) -> str:
         best = report["grasps"][0]
         lines.append(f"best      {best['id']} ({best['type']}) epsilon {best['epsilon']:.6g} on "
                      + ", ".join(f"P-{x['point_id']}/S-{x['face_id']}" for x in best["contacts"]))
+    rk = report.get("ranking")
+    if rk and rk["top"]:
+        t = rk["top"][0]
+        lines.append(f"ranking   by {rk['rank']}; the robust pass scored {rk['sets']} sets under +-{rk['pose_error_mm']:g} mm"
+                     f" / +-{rk['pose_error_deg']:g} deg and friction sigma {rk['friction_sigma']:g}"
+                     + (f" in {report['timings_s']['robust']:.1f} s" if "robust" in report.get("timings_s", {}) else "")
+                     + ";"
+                     f" its best {t['id']} (epsilon rank {t['epsilon_rank']}): p_fc {t.get('p_fc', 0):.2f}, epsilon_p10 "
+                     f"{t.get('epsilon_p10', 0):.4g}, torque share {t.get('torque_share', 0):.2f}")
     aside = report.get("set_aside") or []
     if aside:
         d = report.get("design") or {}
@@ -238,11 +260,17 @@ def summary(report: dict) -> str:
         if rb:
             lines.append(f"robust    {d['grasp_id']} under +-{rb['pose_error_mm']:g} mm / +-{rb['pose_error_deg']:g} deg of "
                          f"pose error: force closure in {100 * rb['p_fc']:.0f} % of {rb['samples']} samples, epsilon "
-                         f"10th percentile {rb['epsilon_p10']:.4g} (nominal {d['epsilon']:.4g})")
+                         f"10th percentile {rb['epsilon_p10']:.4g} (nominal {d['epsilon']:.4g})"
+                         + (f", torque share {rb['torque_share']:.2f}" if "torque_share" in rb else ""))
     if report.get("payload"):
         pl = report["payload"]
+        arm = pl.get("com_to_axis_mm")
         lines.append(f"payload   needs {pl['required_force_n']:.3g} N of {pl['gripper_force_n']:.0f} N "
-                     f"({'ok' if pl['ok'] else 'NOT ENOUGH'})")
+                     f"({'ok' if pl['ok'] else 'NOT ENOUGH'})"
+                     + (f"; centre of mass {arm:.1f} mm from the contacts' line (slip alone: "
+                        f"{pl['vendor_rule_force_n']:.3g} N)" if arm is not None else "")
+                     + (f"; the verification's {pl['shake_m_s2'] / 9.81:g} g shake: {pl['shake_force_n']:.3g} N"
+                        if pl.get("shake_force_n") is not None else ""))
     if report.get("verification"):
         from ..verify.outputs import lines as verify_lines
 

@@ -50,6 +50,7 @@ class SimInputs:
     grip_force_min_n: float = 0.0  # the template's smallest setting
     grip_force_max_n: float = 0.0
     payload_force_n: float = 0.0  # what the payload check asks for
+    shake_force_n: float = 0.0  # what the payload check's model says this stage's shake needs
     position_error_mm: float = 1.0  # --position-error of the design (the lead-in chamfers)
     torque_length_mm: float = 1.0  # L of the grasp model: torques as multiples use it
     gripper_name: str = ""
@@ -98,7 +99,8 @@ def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
         approach_lift_mm=design.lift_mm, contacts_C=design.pose.contacts_C, mu=arr.contact.mu,
         torsion_lever_mm=arr.contact.torsion_lever_mm, grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if design.grasp.type == GraspType.INTERNAL else g.grip_force_max_n,
-        payload_force_n=pl.required_force_n if pl else 0.0, position_error_mm=design.options.position_error_mm,
+        payload_force_n=pl.required_force_n if pl else 0.0, shake_force_n=(pl.shake_force_n or 0.0) if pl else 0.0,
+        position_error_mm=design.options.position_error_mm,
         torque_length_mm=arr.contact.torque_length_mm, gripper_name=g.name, max_payload_kg=g.max_payload_kg)
 
 
@@ -173,6 +175,6 @@ def _from_files(out: Path, doc: dict) -> SimInputs:
         table_z_C=table_z, approach_lift_mm=float(clash["motion"]["approach_lift_mm"]), contacts_C=pose_C,
         mu=float(c["mu"]), torsion_lever_mm=float(c["torsion_lever_mm"]), grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if gtype == GraspType.INTERNAL else g.grip_force_max_n,
-        payload_force_n=float(pl.get("required_force_n", 0.0)),
+        payload_force_n=float(pl.get("required_force_n", 0.0)), shake_force_n=float(pl.get("shake_force_n") or 0.0),
         position_error_mm=float(doc["options"]["position_error_mm"]), torque_length_mm=float(c["torque_length_mm"]),
         gripper_name=g.name, max_payload_kg=g.max_payload_kg)

@@ -41,7 +41,9 @@ class VerifyOptions:
     pose_error_deg: float = 5.0
     min_success: float = 0.95
     seed: int = 0
-    grip_force_n: float | None = None  # None: the template's minimum force, or what the payload asks if more
+    #: None: the template's minimum force, or what the payload check asks (for the user's motion, or
+    #: for this stage's shake) if more
+    grip_force_n: float | None = None
     error_mm: float = 0.2  # the collision geometry's error where fingers and part meet
     coarse_error_mm: float = 0.5  # elsewhere
     refine_trials: int = 10  # trials rerun with a twice finer geometry
@@ -161,7 +163,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     import mujoco
 
     t0 = time.perf_counter()
-    force = opts.grip_force_n if opts.grip_force_n is not None else max(inp.grip_force_min_n, inp.payload_force_n)
+    force = opts.grip_force_n if opts.grip_force_n is not None else \
+        min(max(inp.grip_force_min_n, inp.payload_force_n, inp.shake_force_n), inp.grip_force_max_n or float("inf"))
     spec = PickSpec.of(inp)
     step = None
     if scene is None:
@@ -228,7 +231,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     summary = {
         "engine": "MuJoCo", "version": mujoco.__version__, "settings": opts.settings.to_dict(),
         "grip_force_n": force, "grip_force_template_min_n": inp.grip_force_min_n,
-        "grip_force_payload_n": inp.payload_force_n, "grip_force_held_n": nominal.grip_force_n,
+        "grip_force_payload_n": inp.payload_force_n, "grip_force_shake_n": inp.shake_force_n,
+        "grip_force_held_n": nominal.grip_force_n,
         "grip_force_spread": nominal.grip_force_spread,
         "pose_error": {"mm": _error_mm(opts, inp), "deg": opts.pose_error_deg, "seed": opts.seed},
         "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
