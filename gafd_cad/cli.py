@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the order the design loop tries the grasp sets: robust (default: epsilon_p10 under "
                         "--pose-error and friction spread, weighed by the torque about the contacts) or epsilon "
                         "(the nominal Ferrari-Canny epsilon, the seed's); Table 1 shows both")
+    d.add_argument("--closure", choices=("force", "form", "auto"), default=D["closure"],
+                   help="force (default): the tips hold by friction at the contacts; form: they wrap further round the "
+                        "part (wider, taller tips, a deeper imprint, towards an enveloping block) until the patches they "
+                        "share with it hold it without friction, or the set fails; auto: form where reachable")
     d.add_argument("--robust-sets", type=_positive_int, default=D["robust_sets"], metavar="M",
                    help=f"the best realisable sets by epsilon scored under pose error (default {D['robust_sets']})")
     d.add_argument("--friction-sigma", type=_nonneg_float, default=D["friction_sigma"], metavar="S",
@@ -197,7 +201,7 @@ def options_from(args: argparse.Namespace) -> Options:
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
         approach=args.approach, side_approach=args.side_approach, rest=args.rest,
-        table_height_mm=args.table_height, max_attempts=args.max_attempts, rank=args.rank,
+        table_height_mm=args.table_height, max_attempts=args.max_attempts, rank=args.rank, closure=args.closure,
         robust_sets=args.robust_sets, friction_sigma=args.friction_sigma, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,

@@ -68,6 +68,9 @@ class Options:
     #: the order the design loop tries the sets: "robust" (score under pose error, .design.robust_rank)
     #: or "epsilon" (the nominal Ferrari-Canny epsilon, the seed's)
     rank: str = "robust"
+    #: the closure the tips aim for: force (the seed's), form (they wrap until the closure LP says
+    #: form closure, or the set fails) or auto (form where reachable, else force): .design.wrap
+    closure: str = "force"
     robust_sets: int = 200  # the best realisable sets by epsilon that the robust pass scores
     friction_sigma: float = 0.1  # the spread of the friction coefficient in the robust pass (Dex-Net's)
     design: DesignOptions = field(default_factory=DesignOptions)

@@ -120,7 +120,7 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
         accept = _acceptor(opts, arr, checked, progress) if opts.verify and opts.require_verified else None
         outcome = loop.run(arr, offered, setup, _design_options(opts), opts.max_attempts, tol,
                            progress=progress("design attempts"), opts_for=_opts_for(opts, arr, setup),
-                           payloads=payloads, accept=accept)
+                           payloads=payloads, accept=accept, closure=opts.closure)
         timings["design"] = time.perf_counter() - t
         _mark_ranking(rep, opts, syn, pts, inward, setup, outcome, payloads, tol)
         if outcome.design is None:
@@ -380,6 +380,8 @@ def check_options(opts: Options) -> None:
         except ValueError:
             raise UsageError(f"--approach must be above, +x, -y, +z ... or three numbers nx,ny,nz not all zero, got "
                              f"{opts.approach!r}") from None
+    if opts.closure not in ("force", "form", "auto"):
+        raise UsageError(f"--closure must be force, form or auto, got {opts.closure!r}")
     if opts.rank not in ("robust", "epsilon"):
         raise UsageError(f"--rank must be robust or epsilon, got {opts.rank!r}")
     if opts.robust_sets < 1:

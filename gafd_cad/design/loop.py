@@ -171,16 +171,30 @@ def build_design(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: De
                   check.lift_mm, payload=payload, notes=notes)
 
 
+def _wrapped(d: Design, arr: Arrangement, setup: Setup, closure: str, tol: Tolerances):
+    """(design, notes, why not) after the wrap towards form closure of a clash-free design."""
+    from . import metrics, wrap
+
+    w = wrap.wrap(d, arr, setup, lambda x: metrics.closure_of(arr, x), tol)
+    if w.design is not None:
+        return w.design, d.notes + w.notes, None
+    if closure == "form":
+        return d, d.notes + w.notes, f"no form closure within the stroke, the finger length and the clash check: {w.limit}"
+    return d, d.notes + w.notes + (f"force closure kept (--closure auto): {w.limit}",), None
+
+
 #: the note of an attempt refused at its pose or layout, before any solid: not counted in --max-attempts
 PLANNED_ONLY = "refused before any solid was built (not counted in --max-attempts)"
 
 
 def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempts: int = 20, tol: Tolerances = TOL,
         progress=None, opts_for: Callable | None = None, payloads: dict | None = None,
-        accept: Callable | None = None) -> LoopResult:
+        accept: Callable | None = None, closure: str = "force") -> LoopResult:
     """Fig. 2's loop: the best set first; on an infeasible set, a failed OpenCascade operation or a
     clash, the next one.  ``payloads``: the payload check by grasp set id (``GS-n``);
-    ``accept(design)``: None, or why a clash-free design does not do (the verification)."""
+    ``accept(design)``: None, or why a clash-free design does not do (the verification);
+    ``closure`` form or auto: a clash-free design's tips wrap until form closure (:mod:`.wrap`;
+    form: a set that cannot reach it is one more failed attempt; auto: it keeps force closure)."""
     from ..occ import OCC_ERRORS
 
     attempts: list[Attempt] = []
@@ -210,7 +224,11 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
                 reason = "; ".join(clash.clash_reason(p) for p in bad)
             else:
                 outcome, reason = Outcome.DESIGNED, "clear"
-                why = accept(d) if accept else None
+                if closure != "force":
+                    d, notes, why = _wrapped(d, arr, setup, closure, tol)
+                    if why:
+                        outcome, reason = Outcome.INFEASIBLE, why
+                why = accept(d) if accept and outcome == Outcome.DESIGNED else None
                 if why:
                     outcome, reason = Outcome.UNVERIFIED, why
         except Infeasible as e:

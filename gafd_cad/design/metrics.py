@@ -5,8 +5,11 @@ seed's section-5 claims can be measured side by side:
   (within ``CONTACT_MM`` of the finger's surface): the contact patches;
 - ``patch_epsilon``: the Ferrari-Canny epsilon of all patch points together, with the run's
   contact model (how well the fingers as made hold the part);
-- ``form_closure``: the same patch points hold the part without friction (frictionless
-  epsilon > 0): the part cannot move at all, whatever the friction;
+- ``closure``: ``form`` when the frictionless normals of the same patch points positively span
+  the wrench space (first-order form closure, the linear program of :mod:`..grasp.formclosure`:
+  the part cannot move at all, whatever the friction), else ``force`` when the patch epsilon is
+  positive, else ``none``; ``form_closure_margin`` is the LP's margin and ``form_closure_epsilon``
+  the frictionless epsilon (qhull) of the same points;
 - ``approach_space_mm2``: free floor around the part at the grasp pose: the part's footprint
   grown by ``APPROACH_MARGIN_MM`` on the plane normal to the approach, minus the part's and the
   fingers' footprints; what is left for neighbouring parts and fixtures.  Its ratio to the
@@ -19,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from ..grasp import quality
+from ..grasp import formclosure, quality
 from ..grasp.wrench import model_wrenches
 from ..kinds import ContactKind
 from ..meshquery import MeshQuery
@@ -90,20 +93,41 @@ def approach_space(part_nodes_C: np.ndarray, part_tris: np.ndarray, finger_meshe
             "margin_mm": APPROACH_MARGIN_MM}
 
 
+def closure_of(arr, design) -> tuple[str, float]:
+    """(form | force | none, the form-closure LP's margin) of the patches a design's fingers share
+    with the part at the grasp pose."""
+    P, N, com_C, _ = _patches(arr, design)
+    return _closure(arr, P, N, com_C)
+
+
+def _patches(arr, design):
+    pose = design.pose
+    cloud_C = pose.to_C(arr.cloud.points)
+    normals_C = arr.cloud.normals @ pose.R
+    com_C = pose.to_C(arr.part.center_of_mass_mm[None])[0]
+    patches = contact_points(cloud_C, [b.solid for b in design.fingers])
+    chosen = np.concatenate([_spread(p, cloud_C, MAX_PATCH_POINTS) for p in patches]) if patches else np.empty(0, int)
+    return cloud_C[chosen], normals_C[chosen], com_C, patches
+
+
+def _closure(arr, P, N, com_C) -> tuple[str, float]:
+    lp = formclosure.margin(formclosure.frictionless_wrenches(P, -N, com_C, arr.contact.torque_length_mm)) \
+        if len(P) else 0.0
+    if lp > 0:
+        return "form", lp
+    return ("force" if patch_epsilon(P, N, com_C, arr.contact) > 0 else "none"), 0.0
+
+
 def evaluate(arr, design) -> dict:
     """Every metric of one design (frame C of its grasp pose)."""
     from ..occ import mesh
 
     pose = design.pose
-    cloud_C = pose.to_C(arr.cloud.points)
-    normals_C = arr.cloud.normals @ pose.R
-    com_C = pose.to_C(arr.part.center_of_mass_mm[None])[0]
     solids = [b.solid for b in design.fingers]
-    patches = contact_points(cloud_C, solids)
-    chosen = np.concatenate([_spread(p, cloud_C, MAX_PATCH_POINTS) for p in patches]) if patches else np.empty(0, int)
-    P, N = cloud_C[chosen], normals_C[chosen]
+    P, N, com_C, patches = _patches(arr, design)
     eps = patch_epsilon(P, N, com_C, arr.contact)
     form = patch_epsilon(P, N, com_C, arr.contact, model=ContactKind.FRICTIONLESS)
+    closure, lp = _closure(arr, P, N, com_C)
     meshes = [mesh.shape_mesh(s, 0.1) for s in solids]
     space = approach_space(pose.to_C(arr.cloud.mesh_nodes), arr.cloud.mesh_triangles, meshes)
     area_per_point = arr.part.area_mm2 / max(len(arr.cloud), 1)
@@ -111,7 +135,8 @@ def evaluate(arr, design) -> dict:
         "contact_points": [int(len(p)) for p in patches],
         "contact_area_mm2": [float(len(p) * area_per_point) for p in patches],
         "patch_epsilon": eps,
-        "closure": "form" if form > 0 else ("force" if eps > 0 else "none"),
+        "closure": closure,
+        "form_closure_margin": lp,
         "form_closure_epsilon": form,
         **space,
     }
