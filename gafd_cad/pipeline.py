@@ -314,9 +314,8 @@ def _payloads(opts: Options, arr: Arrangement, offered: list[GraspCandidate], se
     grasp, opening force for an internal one), before any finger is built: the sets the gripper can
     hold, and the check of each set by id.  The check weighs the part's weight and the torque it
     puts about the set's contacts (:mod:`.design.payload`)."""
-    shake = SimSettings().shake_g * payload.G
     checks = {g.id: payload.check(arr.mass_g, arr.contact.mu, len(g.points), arr.gripper, g.type, opts.safety_factor,
-                                  opts.acceleration_m_s2, payload.set_geometry(arr, g, setup, tol), shake)
+                                  opts.acceleration_m_s2, payload.set_geometry(arr, g, setup, tol))
               for g in offered}
     held = [g for g in offered if checks[g.id].ok]
     if not held:

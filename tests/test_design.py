@@ -131,9 +131,12 @@ def test_payload_is_reported(ball_run):
     # its centre, so no more than the slip rule up to the limit surface's inscription
     assert pl["vendor_rule_force_n"] == pytest.approx(m * 9.81 * 2 / (0.6 * 2), rel=1e-9)
     assert pl["vendor_rule_force_n"] <= pl["required_force_n"] <= 1.15 * pl["vendor_rule_force_n"]
-    assert pl["com_to_axis_mm"] < 0.5 and pl["shake_m_s2"] == pytest.approx(2 * 9.81)
-    # the verification's shake (2 g along each hand axis on top of the weight, S 1): up to 3 g
-    assert 2.9 * pl["required_force_n"] / 2 <= pl["shake_force_n"] <= 3.45 * pl["required_force_n"] / 2
+    assert pl["com_to_axis_mm"] < 0.5
+    # the verification's shake by the same model (2 g along each hand axis and the rotary shake on
+    # top of the weight, S 1): at least the 3 g of the linear shake up, at most 6 g (the rotary
+    # shake's 10 deg at 3 Hz with the ball some 20 cm below the flange: about 4 g)
+    shake = ball_run[1]["verification"]["grip_force_shake_n"]
+    assert 2.9 * pl["required_force_n"] / 2 <= shake <= 6.0 * pl["required_force_n"] / 2
     assert pl["ok"] and pl["gripper_force_n"] == 235
 
 

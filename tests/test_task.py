@@ -71,14 +71,15 @@ def test_the_payload_check_asks_for_the_torque_and_says_so():
         name, grip_force_max_n, grip_force_opening_max_n, grip_force_min_n, max_payload_kg = "g", 10.0, 10.0, 5.0, 1.0
 
     geo = payload.SetGeometry(B, (1, 2), np.array([0.0, 0.0, -1.0]), np.eye(3), 23.0)
-    pl = payload.check(MASS * 1000, MU, 2, Gripper, "external", 2.0, 0.0, geo, shake_m_s2=2 * 9.81)
+    pl = payload.check(MASS * 1000, MU, 2, Gripper, "external", 2.0, 0.0, geo)
     assert pl.vendor_rule_force_n == pytest.approx(2 * W / (2 * MU))
     assert pl.required_force_n == pytest.approx(2 * task.grip_force(B, task.weight_and_shake(MASS, [0, 0, -1]),
                                                                     [1, 2])[0])
     assert not pl.ok and pl.required_force_n > 10.0
     assert "its centre of mass 23.0 mm from the contacts' line" in pl.reason and "10 N closing force" in pl.reason
-    # the shake: 2 g up on top of the weight, three times the weight's torque
-    assert pl.shake_force_n == pytest.approx(3 * pl.required_force_n / 2, rel=0.1)
+    # an acceleration of 2 g: up to three times the weight, three times its torque
+    up = payload.check(MASS * 1000, MU, 2, Gripper, "external", 2.0, 2 * 9.81, geo)
+    assert up.required_force_n == pytest.approx(3 * pl.required_force_n, rel=0.1)
     # without the set's geometry, the vendor rule as before
     assert payload.check(MASS * 1000, MU, 2, Gripper, "external", 2.0).required_force_n == pl.vendor_rule_force_n
 
@@ -130,3 +131,32 @@ def test_the_robust_ranking_takes_the_flange_nearer_its_centre_of_mass():
     assert rb[first["robust"].id].torque_share > rb[first["epsilon"].id].torque_share
     # the same sets, the same figures, whichever order the loop takes them in (seeded)
     assert by["epsilon"].figures == rb and set(by["epsilon"].robust_order) == set(by["robust"].robust_order)
+
+
+def test_the_flange_holds_at_the_torque_aware_force_and_drops_at_the_slip_rule(tmp_path):
+    """Hand physics against the simulation on the flange: the verification's own shake needs, by the
+    payload check's model (the weight's and the shake's torque about the contacts included), a
+    grip force well above the slip rule's; the nominal pick holds just above it and drops at the
+    slip rule's force, which ignores the torque."""
+    import json
+
+    from conftest import run_cli
+
+    out = tmp_path / "flange"
+    r = run_cli(PARTS / "flange_hub.step", "-o", out, "--no-verify", "--no-html")
+    assert r.returncode == 0, r.stderr
+    pl = json.loads((out / "report.json").read_text())["payload"]
+    assert pl["com_to_axis_mm"] > 1.0 and pl["required_force_n"] > pl["vendor_rule_force_n"]
+
+    def pick(*args):
+        r = run_cli("verify", out, "--trials", "0", "--json", *args)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout)
+    v = pick()
+    hand = v["grip_force_shake_n"]
+    # the template's 20 N minimum is above what the shake needs: the stage grips with it
+    assert 2 * pl["vendor_rule_force_n"] < hand < v["grip_force_n"] == 20.0 and v["nominal"] == "success"
+    held = pick("--grip-force", f"{1.05 * hand:.3f}")
+    slip = pick("--grip-force", f"{pl['vendor_rule_force_n'] / pl['safety_factor']:.3f}")
+    assert held["nominal"] == "success", held["nominal"]
+    assert slip["nominal"] != "success", slip["nominal"]

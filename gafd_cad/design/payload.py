@@ -8,8 +8,8 @@ of mass must also hold the torque m (g + a) d about that line, which only the co
 friction (mu gamma F each) resists.  So, given the set's contacts, the check asks for the least
 jaw force whose contact wrenches (the run's contact model) balance the weight, and the weight with
 the acceleration along each hand axis, at the centre of mass (:func:`..grasp.task.grip_force`),
-times S; the vendor rule's figure is reported beside it.  ``shake_force_n`` is the same figure
-for the verification's shake (S 1), the force that stage's pick grips with when it is higher.
+times S; the vendor rule's figure is reported beside it.  (The verification computes the same
+figure for its own shake, :mod:`..verify.handcheck`.)
 The finger's own mass and lever arm derate a real gripper further (vendors publish the curves);
 gafd-cad reports the finger masses and lengths so that a user can apply them.
 """
@@ -48,8 +48,6 @@ class Payload:
     rule: str = VENDOR_RULE
     vendor_rule_force_n: float = 0.0  # F = m (g + a) S / (mu n), no torque
     com_to_axis_mm: float | None = None  # the centre of mass's distance from the closing axis through the contacts
-    shake_force_n: float | None = None  # what the verification's shake needs (S 1)
-    shake_m_s2: float | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -69,20 +67,16 @@ class SetGeometry:
 
 
 def check(mass_g: float, mu: float, contacts: int, gripper, grasp_type: str, safety_factor: float = 2.0,
-          acceleration_m_s2: float = 0.0, geometry: SetGeometry | None = None,
-          shake_m_s2: float | None = None) -> Payload:
+          acceleration_m_s2: float = 0.0, geometry: SetGeometry | None = None) -> Payload:
     """The check of one set (``geometry``), or by the vendor rule alone (None)."""
     m = mass_g / 1000.0
     vendor = float("inf") if mu <= 0 else m * (G + acceleration_m_s2) * safety_factor / (mu * contacts)
-    required, shake, rule = vendor, None, VENDOR_RULE
+    required, rule = vendor, VENDOR_RULE
     if geometry is not None:
         axes = geometry.hand_axes[:2]  # the robot moves the part sideways and (on top of g) up and down
         D = task.weight_and_shake(m, geometry.down, acceleration_m_s2, np.vstack([geometry.down, axes]), G)
         required = safety_factor * float(np.max(task.grip_force(geometry.blocks, D, geometry.jaws)))
         rule = RULE
-        if shake_m_s2:
-            D = task.weight_and_shake(m, geometry.down, shake_m_s2, geometry.hand_axes, G)
-            shake = float(np.max(task.grip_force(geometry.blocks, D, geometry.jaws)))
     opening = grasp_type == "internal"
     force = gripper.grip_force_opening_max_n if opening else gripper.grip_force_max_n
     reasons = []
@@ -97,7 +91,7 @@ def check(mass_g: float, mu: float, contacts: int, gripper, grasp_type: str, saf
     return Payload(m, mu, contacts, safety_factor, acceleration_m_s2, required, force, gripper.grip_force_min_n,
                    gripper.max_payload_kg, "opening" if opening else "closing", not reasons,
                    "; ".join(reasons) if reasons else "ok", rule, vendor,
-                   None if geometry is None else round(geometry.com_to_axis_mm, 4), shake, shake_m_s2)
+                   None if geometry is None else round(geometry.com_to_axis_mm, 4))
 
 
 def set_geometry(arr, g, setup, tol: Tolerances = TOL) -> SetGeometry | None:

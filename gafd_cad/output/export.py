@@ -147,8 +147,8 @@ def params_document(design, arr, obstacles=()) -> dict:
         "gripper": {"name": arr.gripper.name, "file": arr.gripper.file},
         "finger_material": arr.finger_material.name,
         "grasp": {"id": g.id, "type": g.type, "epsilon": g.epsilon,
-                  "contacts": [{"point_id": c["point_id"], "face_id": c["face_id"], "position_mm": c["position_mm"]}
-                               for c in g.to_dict()["contacts"]]},
+                  "contacts": [{"point_id": c["point_id"], "face_id": c["face_id"], "position_mm": c["position_mm"],
+                                "normal": c["normal"]} for c in g.to_dict()["contacts"]]},
         "pose": {"rotation_C_to_W": design.pose.R.tolist(), "origin_W_mm": design.pose.origin_W.tolist(),
                  "approach_from": design.setup.approach_from.tolist(),
                  "table_height_mm": design.setup.table_height_mm},

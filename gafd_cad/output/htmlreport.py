@@ -246,14 +246,14 @@ def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, cl
             return "-" if pl.get(key) is None else f.format(pl[key])
         parts.append(_table([[f"{pl['mass_kg'] * 1000:.1f} g", pl["mu"], pl["contacts"], pl["safety_factor"],
                               pl["acceleration_m_s2"], opt("com_to_axis_mm", "{:.1f}"), opt("vendor_rule_force_n"),
-                              f"{pl['required_force_n']:.3g}", opt("shake_force_n"), f"{pl['gripper_force_n']:g}",
+                              f"{pl['required_force_n']:.3g}", f"{pl['gripper_force_n']:g}",
                               "ok" if pl["ok"] else pl["reason"]]],
                             ["mass", "mu", "contacts", "safety factor", "acceleration m/s2",
                              "centre of mass to contact line mm", "slip rule N", "required N",
-                             "verification shake N", "gripper N", "verdict"]))
+                             "gripper N", "verdict"]))
         parts.append(f"<p>Rule: {html.escape(pl['rule'])}; the slip rule, which ignores the torque, is "
                      f"F >= m (g + a) S / (mu n). The verification grips with the template's minimum, this check's "
-                     f"force or what its shake needs (S 1), whichever is most.</p>")
+                     f"force or what the same model says its own shake needs, whichever is most.</p>")
     parts.append("<h2>Timings</h2>")
     parts.append(_table([[k_, f"{v:.2f}"] for k_, v in report.get("timings_s", {}).items()], ["stage", "seconds"]))
     warnings = report.get("warnings") or []

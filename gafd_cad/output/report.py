@@ -269,8 +269,7 @@ def summary(report: dict) -> str:
                      f"({'ok' if pl['ok'] else 'NOT ENOUGH'})"
                      + (f"; centre of mass {arm:.1f} mm from the contacts' line (slip alone: "
                         f"{pl['vendor_rule_force_n']:.3g} N)" if arm is not None else "")
-                     + (f"; the verification's {pl['shake_m_s2'] / 9.81:g} g shake: {pl['shake_force_n']:.3g} N"
-                        if pl.get("shake_force_n") is not None else ""))
+)
     if report.get("verification"):
         from ..verify.outputs import lines as verify_lines
 

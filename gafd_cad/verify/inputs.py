@@ -50,7 +50,10 @@ class SimInputs:
     grip_force_min_n: float = 0.0  # the template's smallest setting
     grip_force_max_n: float = 0.0
     payload_force_n: float = 0.0  # what the payload check asks for
-    shake_force_n: float = 0.0  # what the payload check's model says this stage's shake needs
+    normals_C: np.ndarray | None = None  # (k, 3) outward normals at contacts_C
+    contact_jaws: tuple[int, ...] | None = None  # the jaw pressing each of contacts_C
+    contact_model: str = "soft_finger"
+    cone_edges: int = 8
     position_error_mm: float = 1.0  # --position-error of the design (the lead-in chamfers)
     torque_length_mm: float = 1.0  # L of the grasp model: torques as multiples use it
     gripper_name: str = ""
@@ -99,8 +102,9 @@ def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
         approach_lift_mm=design.lift_mm, contacts_C=design.pose.contacts_C, mu=arr.contact.mu,
         torsion_lever_mm=arr.contact.torsion_lever_mm, grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if design.grasp.type == GraspType.INTERNAL else g.grip_force_max_n,
-        payload_force_n=pl.required_force_n if pl else 0.0, shake_force_n=(pl.shake_force_n or 0.0) if pl else 0.0,
-        position_error_mm=design.options.position_error_mm,
+        payload_force_n=pl.required_force_n if pl else 0.0, normals_C=-design.pose.inward_C,
+        contact_jaws=tuple(design.pose.jaw_of_contact), contact_model=str(arr.contact.model),
+        cone_edges=arr.contact.cone_edges, position_error_mm=design.options.position_error_mm,
         torque_length_mm=arr.contact.torque_length_mm, gripper_name=g.name, max_payload_kg=g.max_payload_kg)
 
 
@@ -166,6 +170,13 @@ def _from_files(out: Path, doc: dict) -> SimInputs:
                                  (np.asarray(f.plate.lo, float), np.asarray(f.plate.hi, float))))
     gtype = GraspType(doc["grasp"]["type"])
     pose_C = np.array([t.contact for f in fingers_p for t in f.tips], float)
+    jaws = tuple(f.jaw for f in fingers_p for t in f.tips)
+    normals = None
+    grasp_c = doc["grasp"]["contacts"]
+    if all("normal" in x for x in grasp_c):  # the nearest designed contact's normal, in C
+        P = (np.array([x["position_mm"] for x in grasp_c], float) - origin) @ R
+        N = np.array([x["normal"] for x in grasp_c], float) @ R
+        normals = N[np.argmin(np.linalg.norm(pose_C[:, None] - P[None], axis=2), axis=1)]
     table_z = float(origin @ np.array(doc["pose"]["approach_from"], float) - doc["pose"]["table_height_mm"])
     return SimInputs(
         part_solid=_outer(part_C), mass_kg=pm, com_C=com, inertia_C_kg_m2=inertia, fingers=tuple(fingers),
@@ -175,6 +186,7 @@ def _from_files(out: Path, doc: dict) -> SimInputs:
         table_z_C=table_z, approach_lift_mm=float(clash["motion"]["approach_lift_mm"]), contacts_C=pose_C,
         mu=float(c["mu"]), torsion_lever_mm=float(c["torsion_lever_mm"]), grip_force_min_n=g.grip_force_min_n,
         grip_force_max_n=g.grip_force_opening_max_n if gtype == GraspType.INTERNAL else g.grip_force_max_n,
-        payload_force_n=float(pl.get("required_force_n", 0.0)), shake_force_n=float(pl.get("shake_force_n") or 0.0),
+        payload_force_n=float(pl.get("required_force_n", 0.0)), normals_C=normals, contact_jaws=jaws,
+        contact_model=str(c["model"]), cone_edges=int(c.get("cone_edges", 8)),
         position_error_mm=float(doc["options"]["position_error_mm"]), torque_length_mm=float(c["torque_length_mm"]),
         gripper_name=g.name, max_payload_kg=g.max_payload_kg)

@@ -56,7 +56,9 @@ def lines(s: dict) -> list[str]:
     pe = s["pose_error"]
     out = [f"verify    {s['verdict'].upper()}: {s['successes']}/{s['trials']} picks held "
            f"({100 * s['success_rate']:.0f} %, 95 % lower bound {100 * s['wilson_lower_95']:.0f} %, needs "
-           f"{100 * s['min_success']:.0f} %) at +-{pe['mm']:g} mm / +-{pe['deg']:g} deg, grip {s['grip_force_n']:.3g} N"]
+           f"{100 * s['min_success']:.0f} %) at +-{pe['mm']:g} mm / +-{pe['deg']:g} deg, grip {s['grip_force_n']:.3g} N"
+           + (f" (its shake needs {s['grip_force_shake_n']:.3g} N by hand physics)"
+              if s.get("grip_force_shake_n") is not None else "")]
     fails = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in s["failures"].items() if n)
     f = s["fidelity"]
     extra = [f"fingers stop {f['shortfall_mm']:.2f} mm from the contacts, sink {f['penetration_mm']:.3f} mm"]
@@ -137,7 +139,8 @@ def section(v) -> str:
     rows = [("verdict", f"<b>{s['verdict']}</b> (needs {100 * s['min_success']:.0f} %)"), ("picks held", rate),
             ("pose error", f"+-{pe['mm']:g} mm in the table plane, +-{pe['deg']:g} deg about the approach, seed {pe['seed']}"),
             ("grip force", f"{s['grip_force_n']:.3g} N set (template minimum {s['grip_force_template_min_n']:.3g} N, payload "
-                           f"check {s['grip_force_payload_n']:.3g} N), {s['grip_force_held_n']:.3g} N held, spread "
+                           f"check {s['grip_force_payload_n']:.3g} N" + (f", the shake by hand physics {s['grip_force_shake_n']:.3g} N"
+                           if s.get("grip_force_shake_n") is not None else "") + f"), {s['grip_force_held_n']:.3g} N held, spread "
                            f"{100 * s['grip_force_spread']:.1f} %"),
             ("failures", ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in s["failures"].items())),
             ("fidelity", f"fingers stop {f['shortfall_mm']:.3f} mm from the designed contacts (bound "

@@ -163,8 +163,11 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     import mujoco
 
     t0 = time.perf_counter()
+    from .handcheck import shake_force
+
+    hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
-        min(max(inp.grip_force_min_n, inp.payload_force_n, inp.shake_force_n), inp.grip_force_max_n or float("inf"))
+        min(max(inp.grip_force_min_n, inp.payload_force_n, hand or 0.0), inp.grip_force_max_n or float("inf"))
     spec = PickSpec.of(inp)
     step = None
     if scene is None:
@@ -231,7 +234,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     summary = {
         "engine": "MuJoCo", "version": mujoco.__version__, "settings": opts.settings.to_dict(),
         "grip_force_n": force, "grip_force_template_min_n": inp.grip_force_min_n,
-        "grip_force_payload_n": inp.payload_force_n, "grip_force_shake_n": inp.shake_force_n,
+        "grip_force_payload_n": inp.payload_force_n, "grip_force_shake_n": hand,
         "grip_force_held_n": nominal.grip_force_n,
         "grip_force_spread": nominal.grip_force_spread,
         "pose_error": {"mm": _error_mm(opts, inp), "deg": opts.pose_error_deg, "seed": opts.seed},
