@@ -48,25 +48,7 @@ def run(part: Path, rank: str, out: Path, trials: int, timeout: float) -> dict:
     return row
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("parts", nargs="*", type=Path)
-    ap.add_argument("--trials", type=int, default=20)
-    ap.add_argument("--timeout", type=float, default=900.0)
-    ap.add_argument("-o", "--out", type=Path, default=ROOT / "bench" / "results" / "rank_compare")
-    a = ap.parse_args(argv)
-    parts = a.parts or ((sorted(p for p in CORPUS.glob("*") if p.suffix.lower() in (".step", ".stp"))
-                         if CORPUS.is_dir() else []) + sorted((ROOT / "parts").glob("*.step")))
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for part in parts:
-            for rank in ("epsilon", "robust"):
-                row = run(part, rank, Path(tmp) / f"{part.stem}-{rank}", a.trials, a.timeout)
-                rows.append(row)
-                print(f"{part.name:45s} {rank:8s} exit {row['exit']:2d} {row['seconds']:6.1f} s  "
-                      + (f"{row['grasp']} p_fc {row['p_fc']:.2f} share {row['torque_share']:.2f} "
-                         f"{row['successes']}/{row['trials']} {row['verdict']}" if row["exit"] == 0 else row["line"][:90]),
-                      flush=True)
+def write(rows: list[dict], a) -> None:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     with open(a.out.with_suffix(".csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
@@ -76,7 +58,8 @@ def main(argv=None) -> int:
     for r in rows:
         by.setdefault(r["part"], {})[r["rank"]] = r
     lines = [f"`python bench/rank_compare.py --trials {a.trials} --timeout {a.timeout:g}` (each design verified "
-             f"under the default +-2 mm / +-5 deg; grip force: the template's minimum or the payload check's)", "",
+             f"under the default +-2 mm / +-5 deg; grip force: the template's minimum, the payload check's or what the "
+             f"shake needs by hand physics, whichever is most)", "",
              "| part | rank | exit | s | set | p_fc | eps p10 | torque share | COM-line mm | grip N | held | verdict |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -108,7 +91,28 @@ def main(argv=None) -> int:
         if v:
             lines.append(f"mean success rate, --rank {k}: {100 * sum(v) / len(v):.1f} % over {len(v)} verified designs")
     a.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[-3:]))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("parts", nargs="*", type=Path)
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--timeout", type=float, default=900.0)
+    ap.add_argument("-o", "--out", type=Path, default=ROOT / "bench" / "results" / "rank_compare")
+    a = ap.parse_args(argv)
+    parts = a.parts or ((sorted(p for p in CORPUS.glob("*") if p.suffix.lower() in (".step", ".stp"))
+                         if CORPUS.is_dir() else []) + sorted((ROOT / "parts").glob("*.step")))
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for part in parts:
+            for rank in ("epsilon", "robust"):
+                row = run(part, rank, Path(tmp) / f"{part.stem}-{rank}", a.trials, a.timeout)
+                rows.append(row)
+                print(f"{part.name:45s} {rank:8s} exit {row['exit']:2d} {row['seconds']:6.1f} s  "
+                      + (f"{row['grasp']} p_fc {row['p_fc']:.2f} share {row['torque_share']:.2f} "
+                         f"{row['successes']}/{row['trials']} {row['verdict']}" if row["exit"] == 0 else row["line"][:90]),
+                      flush=True)
+            write(rows, a)  # after every part: an interrupted run keeps what it measured
     return 0
 
 

@@ -7,9 +7,11 @@ imprint, in ``LEVELS`` equal steps towards the enveloping block (the part's widt
 closing axis plus a wall, twice its height, the imprint down to the part's middle plane along the
 closing axis: :mod:`.envelope`'s sizes).  Every level is laid out and built like any design: the
 stroke shadow keeps the part able to enter and leave along the opening (no undercut), the layout
-keeps the stroke and the finger length, the clash check runs over the whole motion.  The first
-level whose patches are form closure is taken; the first level that cannot be built or clashes
-ends the wrap, and its reason is what limited it.
+keeps the stroke and the finger length, the clash check runs over the whole motion.  A level
+that cannot be built or clashes is tried again without widening the tips (wider tips need the
+jaws to open wider to pass the part), then without deepening the imprint; the way that works is
+kept for the next levels.  The first level whose patches are form closure is taken; the first
+level that no way can build ends the wrap, and its reason is what limited it.
 """
 
 from __future__ import annotations
@@ -38,8 +40,14 @@ class Wrap:
     notes: tuple[str, ...] = ()
 
 
-def level_options(d, arr, level: int, levels: int = LEVELS) -> DesignOptions:
-    """The design options of wrap ``level`` (1..levels) from the design ``d``'s own tips."""
+#: what a wrap level grows: everything, then (when that cannot be built or clashes) all but the
+#: width (wider tips need the jaws to open wider to pass the part), then all but the depth
+GROWTHS = (("width", "height", "depth"), ("height", "depth"), ("width", "height"))
+
+
+def level_options(d, arr, level: int, levels: int = LEVELS, grow=GROWTHS[0]) -> DesignOptions:
+    """The design options of wrap ``level`` (1..levels) from the design ``d``'s own tips, growing
+    the tip sizes named in ``grow``."""
     w0, h0, d0 = d.layout.tip
     nodes_C = d.pose.to_C(arr.cloud.mesh_nodes)
     span_y = float(np.ptp(nodes_C[:, 1]))
@@ -48,38 +56,58 @@ def level_options(d, arr, level: int, levels: int = LEVELS) -> DesignOptions:
     half = 0.5 * float(np.ptp(xs)) if len(xs) > 1 else d0
     wE, hE, dE = span_y + 2 * WALL_MM, 2.0 * height, max(d0, half - 0.5 * d.options.gap_mm)
     f = level / levels
-    return replace(d.options, tip_width_mm=max(w0, w0 + f * (wE - w0)), tip_height_mm=max(h0, h0 + f * (hE - h0)),
-                   tip_depth_mm=max(d0, d0 + f * (dE - d0)))
+
+    def size(name, v0, vE):
+        return max(v0, v0 + f * (vE - v0)) if name in grow else v0
+    return replace(d.options, tip_width_mm=size("width", w0, wE), tip_height_mm=size("height", h0, hE),
+                   tip_depth_mm=size("depth", d0, dE))
+
+
+def _try(d, arr, setup, o: DesignOptions, tol: Tolerances):
+    """(the clash-free design of the set with options ``o``, "") or (None, why not)."""
+    from ..occ import OCC_ERRORS
+    from .loop import build_design, plan
+
+    try:
+        pose, part_C, lay = plan(d.grasp, arr, setup, o, tol)
+        dk = build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
+    except Infeasible as e:
+        return None, str(e)
+    except OCC_ERRORS as e:
+        return None, f"OpenCascade failed ({str(e).strip()[:80]})"
+    bad = [p for p in dk.pairs if p.verdict == Verdict.CLASH]
+    if bad:
+        return None, "; ".join(clash.clash_reason(p) for p in bad)
+    return dk, ""
 
 
 def wrap(d, arr, setup, closure_of, tol: Tolerances = TOL, levels: int = LEVELS) -> Wrap:
     """Wrap the tips of the clash-free design ``d`` until form closure (``closure_of(design) ->
     (closure, margin)``) or a limit."""
-    from ..occ import OCC_ERRORS
-    from .loop import build_design, plan
-
     closure, _ = closure_of(d)
     if closure == "form":
         return Wrap(d, 0, closure, "")
     notes = []
+    grows = GROWTHS
     for k in range(1, levels + 1):
-        o = level_options(d, arr, k, levels)
-        what = f"wrap {k}/{levels}: tips {o.tip_width_mm:.1f} x {o.tip_height_mm:.1f} mm, imprint {o.tip_depth_mm:.1f} mm deep"
-        try:
-            pose, part_C, lay = plan(d.grasp, arr, setup, o, tol)
-            dk = build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
-        except Infeasible as e:
-            return Wrap(None, k, closure, f"{what}: {e}", tuple(notes))
-        except OCC_ERRORS as e:
-            return Wrap(None, k, closure, f"{what}: OpenCascade failed ({str(e).strip()[:80]})", tuple(notes))
-        bad = [p for p in dk.pairs if p.verdict == Verdict.CLASH]
-        if bad:
-            return Wrap(None, k, closure, f"{what}: " + "; ".join(clash.clash_reason(p) for p in bad), tuple(notes))
+        built, why = None, None
+        for grow in grows:
+            o = level_options(d, arr, k, levels, grow)
+            what = (f"wrap {k}/{levels}: tips {o.tip_width_mm:.1f} x {o.tip_height_mm:.1f} mm, imprint "
+                    f"{o.tip_depth_mm:.1f} mm deep")
+            dk, reason = _try(d, arr, setup, o, tol)
+            if dk is not None:
+                built, grows = (dk, what), (grow,)  # the next levels grow the same way
+                break
+            why = why or f"{what}: {reason}"
+        if built is None:
+            return Wrap(None, k, closure, why, tuple(notes))
+        dk, what = built
         closure, margin = closure_of(dk)
         notes.append(f"{what}: {closure} closure" + (f" (LP margin {margin:.3g})" if closure == "form" else ""))
         if closure == "form":
             return Wrap(dk, k, closure, "", tuple(notes))
-    return Wrap(None, levels, closure, f"wrap {levels}/{levels} (the enveloping block's size) still gives {closure} "
+    return Wrap(None, levels, closure, f"wrap {levels}/{levels} still gives {closure} "
                                        f"closure only", tuple(notes))
 
 
