@@ -63,7 +63,9 @@ class SimSettings:
     shake_periods: int = 1  # per axis, under a Hann window (smooth start and end), scaled to the peak
     #: a fingertip's height field as MuJoCo's hfield, or as one convex column per grid cell
     tips_as: str = "hfield"
-    arena_mb: int = 64  # MuJoCo's per-model arena: a part resting on many cells makes many contacts
+    #: MuJoCo's per-model arena: a part resting on many cells makes many contacts, and a wrapped
+    #: (--closure form) fingertip many more; MuJoCo 4.0.1 crashes once they overflow it
+    arena_mb: int = 256
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -260,14 +260,29 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
     if progress and done:
         progress(done, len(jobs))
     if todo:
-        with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
-            for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
-                got[i] = r
-                store.put(*jobs[i], r)
-                done += 1
-                if progress:
-                    progress(done, len(jobs))
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
+                for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
+                    got[i] = r
+                    store.put(*jobs[i], r)
+                    done += 1
+                    if progress:
+                        progress(done, len(jobs))
+        except BrokenProcessPool:
+            store.save()  # the picks that finished are kept
+            raise GeometryError(
+                f"MuJoCo crashed in a simulated pick of this design ({done} of {len(jobs)} runs finished; MuJoCo "
+                f"{_mujoco_version()} segfaults once a scene's contacts overflow its {settings.arena_mb} MB arena, as "
+                f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
     return got[:len(trials)], got[len(trials):], len(todo)
+
+
+def _mujoco_version() -> str:
+    import mujoco
+
+    return mujoco.__version__
 
 
 def _refine(inp, opts, force, spec, errors, results, workers, step=None) -> dict:
