@@ -13,6 +13,9 @@
   centre of mass sits high in the hub, some 20 mm above the disc's mid-plane: a grasp across the
   disc's rim puts the weight's torque about the contact line on the contacts' torsional friction
   alone (issue 13's flange).
+- octagon_bar.step: an octagonal bar 20 mm across flats and 16 mm long, lying on a flat: its lower
+  slanted facets face the table, so fingertips that wrap them reach first-order form closure
+  (--closure form).
 - cube_20.step, cylinder_d30_h60.step: small parts for the tests.
 
 All dimensions in mm.  The STEP header carries a fixed time stamp, so regenerating gives
@@ -72,6 +75,14 @@ def flange_hub() -> cq.Shape:
     return body.val()
 
 
+def octagon_bar() -> cq.Shape:
+    import math
+
+    bar = (cq.Workplane("XZ").polygon(8, 20.0 / math.cos(math.pi / 8)).extrude(-8.0, both=True)
+           .rotate((0, 0, 0), (0, 1, 0), 22.5).translate((0, 0, 10.0)))
+    return bar.val()
+
+
 def cube_20() -> cq.Shape:
     return cq.Solid.makeBox(20, 20, 20, pnt=cq.Vector(-10, -10, 0))
 
@@ -84,6 +95,7 @@ PARTS = {
     "ping_pong_ball": ping_pong_ball,
     "emergency_lamp_cap": emergency_lamp_cap,
     "flange_hub": flange_hub,
+    "octagon_bar": octagon_bar,
     "cube_20": cube_20,
     "cylinder_d30_h60": cylinder_d30_h60,
 }

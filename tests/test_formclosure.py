@@ -92,25 +92,12 @@ def test_the_lp_and_qhull_agree_on_random_contact_sets(seed):
     assert formclosure.is_form_closure(W) == (e > 0)
 
 
-def _octagon_bar(path):
-    """An octagonal bar, 20 mm across flats and 16 mm long, lying on a flat: its lower slanted
-    facets face the table, so a tip that wraps them pushes the part up."""
-    import cadquery as cq
-
-    from gafd_cad.occ.step import Component, write_step
-
-    s = (cq.Workplane("XZ").polygon(8, 20.0 / np.cos(np.pi / 8)).extrude(-8.0, both=True)
-         .rotate((0, 0, 0), (0, 1, 0), 22.5).translate((0, 0, 10.0)))
-    write_step([Component("octagon_bar", s.val().wrapped)], path)
-    return path
-
-
 def test_closure_form_wraps_the_tips_until_the_lp_says_form_closure(tmp_path):
     """--closure form on the octagonal bar: the seed's tips hold it by friction; the wrapped tips
     reach first-order form closure, and the attempt records how far they wrapped."""
-    from conftest import run_cli
+    from conftest import PARTS, run_cli
 
-    part = _octagon_bar(tmp_path / "octagon_bar.step")
+    part = PARTS / "octagon_bar.step"  # its lower slanted facets face the table
     reps = {}
     for closure in ("force", "form"):
         out = tmp_path / closure
