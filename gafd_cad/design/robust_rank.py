@@ -6,7 +6,6 @@ evaluated set keeps its figures, so Table 1 shows both orders side by side."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -30,7 +29,6 @@ class RobustRanking:
     figures: dict  # grasp id -> Robustness (None: the gripper cannot place the set)
     epsilon_order: tuple[str, ...]  # the evaluated ids by nominal epsilon
     robust_order: tuple[str, ...]  # the same ids by robust score
-    seconds: float
     engine: str  # the ray caster
 
     def to_dict(self, shown: int = 20) -> dict:
@@ -68,7 +66,6 @@ def rank(arr, offered: list[GraspCandidate], setup: pose.Setup, pose_error: tupl
          friction_sigma: float = robust.FRICTION_SIGMA, tol: Tolerances = TOL, workers: int = 1,
          shake_g: float = SHAKE_G) -> RobustRanking:
     """Score the first ``sets`` of ``offered`` (ranked by epsilon) and order them ``by``."""
-    t0 = time.perf_counter()
     head = list(offered[:sets])
     placed, shares = [], []
     for g in head:
@@ -98,7 +95,7 @@ def rank(arr, offered: list[GraspCandidate], setup: pose.Setup, pose_error: tupl
     ordered = (by_robust + list(offered[sets:])) if by == "robust" else list(offered)
     ordered = [replace(g, rank=i + 1) for i, g in enumerate(ordered)]
     return RobustRanking(by, tuple(ordered), figures, tuple(g.id for g in head), tuple(g.id for g in by_robust),
-                         time.perf_counter() - t0, caster.engine)
+                         caster.engine)
 
 
 def of_design(arr, d, pose_error: tuple[float, float], seed: int = 0,
