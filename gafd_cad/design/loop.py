@@ -175,7 +175,10 @@ def _wrapped(d: Design, arr: Arrangement, setup: Setup, closure: str, tol: Toler
     """(design, notes, why not) after the wrap towards form closure of a clash-free design."""
     from . import metrics, wrap
 
-    w = wrap.wrap(d, arr, setup, lambda x: metrics.closure_of(arr, x), tol)
+    def rebuild(o: DesignOptions) -> Design:
+        pose, part_C, lay = plan(d.grasp, arr, setup, o, tol)
+        return build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
+    w = wrap.wrap(d, arr, rebuild, lambda x: metrics.closure_of(arr, x))
     if w.design is not None:
         return w.design, d.notes + w.notes, None
     if closure == "form":

@@ -22,7 +22,6 @@ import numpy as np
 
 from ..kinds import Verdict
 from ..options import DesignOptions
-from ..tolerances import TOL, Tolerances
 from . import clash
 from .envelope import WALL_MM
 from .pose import Infeasible
@@ -63,14 +62,12 @@ def level_options(d, arr, level: int, levels: int = LEVELS, grow=GROWTHS[0]) -> 
                    tip_depth_mm=size("depth", d0, dE))
 
 
-def _try(d, arr, setup, o: DesignOptions, tol: Tolerances):
-    """(the clash-free design of the set with options ``o``, "") or (None, why not)."""
+def _try(rebuild, o: DesignOptions):
+    """(the clash-free design ``rebuild(o)`` gives, "") or (None, why not)."""
     from ..occ import OCC_ERRORS
-    from .loop import build_design, plan
 
     try:
-        pose, part_C, lay = plan(d.grasp, arr, setup, o, tol)
-        dk = build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
+        dk = rebuild(o)
     except Infeasible as e:
         return None, str(e)
     except OCC_ERRORS as e:
@@ -81,9 +78,10 @@ def _try(d, arr, setup, o: DesignOptions, tol: Tolerances):
     return dk, ""
 
 
-def wrap(d, arr, setup, closure_of, tol: Tolerances = TOL, levels: int = LEVELS) -> Wrap:
+def wrap(d, arr, rebuild, closure_of, levels: int = LEVELS) -> Wrap:
     """Wrap the tips of the clash-free design ``d`` until form closure (``closure_of(design) ->
-    (closure, margin)``) or a limit."""
+    (closure, margin)``) or a limit; ``rebuild(options)`` lays out and builds the same set with
+    other design options (the loop's ``plan`` and ``build_design``)."""
     closure, _ = closure_of(d)
     if closure == "form":
         return Wrap(d, 0, closure, "")
@@ -95,7 +93,7 @@ def wrap(d, arr, setup, closure_of, tol: Tolerances = TOL, levels: int = LEVELS)
             o = level_options(d, arr, k, levels, grow)
             what = (f"wrap {k}/{levels}: tips {o.tip_width_mm:.1f} x {o.tip_height_mm:.1f} mm, imprint "
                     f"{o.tip_depth_mm:.1f} mm deep")
-            dk, reason = _try(d, arr, setup, o, tol)
+            dk, reason = _try(rebuild, o)
             if dk is not None:
                 built, grows = (dk, what), (grow,)  # the next levels grow the same way
                 break
