@@ -26,6 +26,7 @@ class ExitCode(enum.IntEnum):
     OUTPUT = 9  #: output folder not writable, or holds an earlier result (use --force)
     TIMEOUT = 10  #: --timeout elapsed
     NOT_VERIFIED = 11  #: --require-verified and no clash-free design passed the verification
+    CLUSTER = 12  #: batch --ray: Ray is not installed, or the local instance or the cluster could not be reached
 
 
 class GafdError(Exception):
@@ -79,6 +80,10 @@ class OutputError(GafdError):
 
 class NotVerified(GafdError):
     exit_code = ExitCode.NOT_VERIFIED
+
+
+class ClusterError(GafdError):
+    exit_code = ExitCode.CLUSTER
 
 
 class TimeoutExpired(GafdError):

@@ -18,7 +18,8 @@ STAGES = ["arrange", "grasp", "design", "verify", "output"]
 #: top-level modules every stage may use
 BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "png", "__init__"}
 #: the orchestration on top, which may import everything
-TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__"}  # search: design runs over directions, grippers
+# search: design runs over directions, grippers; batch: a catalogue of parts, one process each
+TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__", "batch"}
 MAX_LINES = 400
 
 

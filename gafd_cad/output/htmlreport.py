@@ -164,6 +164,8 @@ def _rest_section(rest: dict | None, figs: dict) -> list[str]:
 def write(path: Path, arr, sample_idx: np.ndarray, report: dict, design=None, clash_doc: dict | None = None) -> None:
     """report.html from report.json's dictionary, the clash report's and the design's solids."""
     figs = figures(arr, sample_idx, report, design)
+    if "fingers_iso" in figs:  # the picture of the result, for file browsers and the batch's index.html
+        (path.parent / "preview.png").write_bytes(base64.b64decode(figs["fingers_iso"].split(",", 1)[1]))
     p, c, s = report["part"], report["contact"], report["synthesis"]
     parts = [f"<h1>gafd-cad: {html.escape(Path(p['file']).name)}</h1>",
              f"<p>Gripper {html.escape(report['gripper']['name'])}; {c['finger_material']} fingers on "
