@@ -19,6 +19,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import PARTS, run_cli
 
@@ -103,6 +104,10 @@ def test_a_hanging_a_crashing_and_a_bad_part_are_rows_and_the_good_parts_are_des
     shutil.copy(PARTS / "ping_pong_ball.step", src / "hangs.step")
     shutil.copy(PARTS / "ping_pong_ball.step", src / "crashes.step")
     (src / "garbage.step").write_bytes(os.urandom(3000))
+    from gafd_cad.occ import build, step
+
+    step.write_step([step.Component("big", build.box(np.zeros(3), np.array([150.0, 120.0, 110.0])))],
+                    src / "too_big.step")  # wider than any stroke: no design (exit 7), a row with its picture
     out = tmp_path / "out"
     # a real hang (every process of that part stopped) and a real crash (SIGSEGV to the part's process)
     at = r"gafd_cad\.batch\.child " + re.escape(str(src))  # this test's own parts only
@@ -113,7 +118,9 @@ def test_a_hanging_a_crashing_and_a_bad_part_are_rows_and_the_good_parts_are_des
     crash.join(5)
     assert r.returncode == 0, r.stderr
     rows = _rows(out)
-    assert set(rows) == {"ping_pong_ball", "octagon_bar", "hangs", "crashes", "garbage"}
+    assert set(rows) == {"ping_pong_ball", "octagon_bar", "hangs", "crashes", "garbage", "too_big"}
+    assert rows["too_big"]["status"] == "no-design" and rows["too_big"]["exit_code"] == "7"
+    assert "wider" in rows["too_big"]["reason"] and (out / "logs" / "too_big.png").stat().st_size > 1000
     for good in ("ping_pong_ball", "octagon_bar"):
         assert rows[good]["status"] == "designed" and rows[good]["exit_code"] == "0"
         _agrees_with_report(out, rows[good])
@@ -123,7 +130,7 @@ def test_a_hanging_a_crashing_and_a_bad_part_are_rows_and_the_good_parts_are_des
     assert rows["crashes"]["status"] == "crashed" and "SIGSEGV" in rows["crashes"]["reason"]
     assert rows["garbage"]["status"] == "bad-input" and rows["garbage"]["exit_code"] == "3"
     assert "not a STEP file" in rows["garbage"]["reason"]
-    for bad in ("hangs", "crashes", "garbage"):  # nothing half-written, and a log that says why
+    for bad in ("hangs", "crashes", "garbage", "too_big"):  # nothing half-written, and a log that says why
         assert not (out / bad).exists()
         assert (out / "logs" / f"{bad}.log").is_file()
     assert not list(out.glob(".*partial*"))
@@ -309,3 +316,52 @@ def test_batch_on_a_ray_cluster_on_loopback_then_the_cluster_is_stopped(tmp_path
 def test_batch_help_names_the_exit_codes():
     r = run_cli("batch", "--help")
     assert r.returncode == 0 and "12 Ray not installed" in r.stdout and "--timeout-per-part" in r.stdout
+
+
+@pytest.mark.xdist_group("batch")
+def test_ctrl_c_stops_the_batch_and_leaves_the_finished_parts(tmp_path):
+    src = _parts(tmp_path / "in", ("octagon_bar",))
+    for n in ("zz_1", "zz_2"):
+        shutil.copy(PARTS / "ping_pong_ball.step", src / f"{n}.step")
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", "batch", str(src), "-o", str(out), "--jobs", "1", *FAST,
+                          "--no-html"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t_end = time.monotonic() + 300
+    while time.monotonic() < t_end and not list((out / ".gafd-batch" / "records").glob("*.json")):
+        time.sleep(0.2)
+    time.sleep(3)  # the second part is under way
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "batch interrupted; the 1 part(s) done are in" in err, err
+    rows = _rows(out)
+    done = [n for n, x in rows.items() if x["status"] == "designed"]
+    assert len(done) == 1 and (out / done[0] / "report.json").is_file()
+    assert all(x["status"] == "interrupted" for n, x in rows.items() if n not in done)
+    assert not list(out.glob(".*partial*")) and not _procs(r"gafd_cad\.batch\.child " + re.escape(str(src)))
+    assert sorted(q.name for q in out.iterdir() if not q.name.startswith(".")) == sorted(
+        [done[0], "index.html", "logs", "summary.csv"])
+
+
+def test_a_progress_bar_over_the_parts_on_a_terminal(tmp_path):
+    import pty
+
+    (tmp_path / "a.step").write_text("not a step file")
+    (tmp_path / "b.step").write_text("nor this one")
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", "batch", str(tmp_path), "-o", str(tmp_path / "out")],
+                         stdout=subprocess.PIPE, stderr=slave)
+    os.close(slave)
+    err = b""
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        err += chunk
+    p.communicate(timeout=120)
+    os.close(master)
+    text = err.decode(errors="replace")
+    assert p.returncode == 0 and "gafd-cad batch" in text and "2/2" in text, text
+    assert re.search(r"\[\d\d:\d\d<\d\d:\d\d", text) and ("part/s" in text or "s/part" in text), text  # elapsed<ETA

@@ -154,7 +154,15 @@ def main(argv: list[str]) -> int:
     s = BatchSettings(out=out, jobs=args.jobs, timeout_s=args.timeout_per_part, memory_mb=args.memory_per_part,
                       resume=args.resume, ray=args.ray, common=tuple(common), gripper=gripper)
     show = not args.quiet and sys.stderr.isatty()
-    recs, seconds, skipped = execute(jobs, s, show, ray)
+    try:
+        recs, seconds, skipped = execute(jobs, s, show, ray)
+    except KeyboardInterrupt:
+        from .records import load
+
+        kept = sum(1 for j in jobs if (r := load(out, j.name)) is not None and r.status != "interrupted")
+        print(f"gafd-cad: batch interrupted; the {kept} part(s) done are in {out} (summary.csv); run the same command "
+              f"with --resume to go on", file=sys.stderr)
+        return 130
     if not args.quiet:
         from collections import Counter
 

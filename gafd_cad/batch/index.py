@@ -42,8 +42,10 @@ def _row(r: PartRecord, out: Path) -> str:
     has_report = (out / r.part / "report.html").is_file()
     if r.designed and (out / r.part / "preview.png").is_file():
         pic = f'<a href="{name}/report.html"><img src="{name}/preview.png" alt="fingers for {html.escape(r.part)}"></a>'
+    elif (out / "logs" / f"{r.part}.png").is_file():
+        pic = f'<a href="logs/{name}.log"><img src="logs/{name}.png" alt="{html.escape(r.part)} (no design)"></a>'
     else:
-        pic = "no design" if r.status != "pending" else "not run yet"
+        pic = "no picture" if r.status != "pending" else "not run yet"
     link = (f'<a href="{name}/report.html">{html.escape(r.part)}</a>' if has_report
             else f'<a href="logs/{name}.log">{html.escape(r.part)}</a>' if (out / "logs" / f"{r.part}.log").is_file()
             else html.escape(r.part))

@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+NO_DESIGN_CODES = (6, 7, 8, 11)  #: the run read the part and found no design for it
 GRACE_S = 15.0  #: after the child's own --timeout (which has a 5 s grace of its own)
 POLL_S = 0.25
 
@@ -147,7 +148,23 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
             with Running.lock:
                 Running.sids.discard(proc.pid)
             _sweep(dest)
+    if not killed and proc.returncode in NO_DESIGN_CODES:  # the part loads: a picture of it for the index
+        argv = list(task.argv)
+        solid = argv[argv.index("--solid") + 1] if "--solid" in argv[:-1] else None
+        thumbnail(argv[0], log.with_suffix(".png"), solid)
     return Outcome(proc.returncode, killed, time.monotonic() - t0, round(peak, 1), worker, _tail(log))
+
+
+def thumbnail(part: str, png: Path, solid: str | None = None, timeout_s: float = 120.0) -> bool:
+    """A picture of the part alone (for a part without a design), in a process of its own."""
+    png.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "gafd_cad.batch.thumb", part, str(png), *([solid] if solid else [])]
+    try:
+        r = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, timeout=timeout_s,
+                           start_new_session=True)
+    except subprocess.TimeoutExpired:
+        return False
+    return r.returncode == 0 and png.is_file()
 
 
 def _sweep(dest: Path) -> None:
