@@ -226,6 +226,19 @@ def test_a_task_on_another_node_ships_its_files_and_its_folder(tmp_path):
     assert [p.name for p in out.iterdir()] and not list(out.glob(".ball-*"))
 
 
+def _killer(killed: list):
+    """An action that SIGKILLs the Ray worker (the parent of the part's process) running a part."""
+    def kill(pids):
+        for p in pids:
+            ppid = int(Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmd = Path(f"/proc/{ppid}/cmdline").read_text(errors="replace")
+            if "gafd_cad.batch.child" not in cmd:
+                killed.append((ppid, cmd))
+                os.kill(ppid, signal.SIGKILL)
+                return
+    return kill
+
+
 def _ray_processes(temp: str) -> list[int]:
     return _procs(re.escape(temp))
 
@@ -258,14 +271,7 @@ def test_ray_local_gives_the_summary_of_the_local_pool_and_retries_a_killed_work
     # kill the Ray worker (the parent of the part's process) running the ball once: Ray runs it again
     killed: list[int] = []
 
-    def kill_worker(pids):
-        for p in pids:
-            ppid = int(Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[1])
-            if "gafd_cad.batch.child" not in Path(f"/proc/{ppid}/cmdline").read_text(errors="replace"):
-                killed.append((ppid, Path(f"/proc/{ppid}/cmdline").read_text(errors="replace")))
-                os.kill(ppid, signal.SIGKILL)
-                return
-
+    kill_worker = _killer(killed)
     th = _when_running(r"gafd_cad\.batch\.child " + re.escape(str(src)) + r"/ping_pong_ball\.step", kill_worker)
     r = _batch(src, "-o", viaray, "--jobs", "2", "--ray", "local", *FAST, "--no-html")
     th.join(5)
@@ -297,12 +303,29 @@ def test_batch_on_a_ray_cluster_on_loopback_then_the_cluster_is_stopped(tmp_path
         pids = set(_ray_processes(temp))
         assert pids and not _listening_not_on_loopback(pids)
         src = _parts(tmp_path / "in", ("ping_pong_ball",))
+        shutil.copy(PARTS / "ping_pong_ball.step", src / "killed_twice.step")
         out = tmp_path / "out"
-        r = _batch(src, "-o", out, "--ray", f"127.0.0.1:{port}", *FAST, "--no-html", env=RAY_ENV)
+        killed: list = []
+        pattern = r"gafd_cad\.batch\.child " + re.escape(str(src)) + r"/killed_twice\.step"
+
+        def twice():  # the worker of the first try, then the worker of the retry
+            for _ in range(2):
+                th = _when_running(pattern, _killer(killed))
+                th.join(300)
+                while _procs(pattern):
+                    time.sleep(0.1)
+        th = threading.Thread(target=twice, daemon=True)
+        th.start()
+        r = _batch(src, "-o", out, "--ray", f"127.0.0.1:{port}", "--jobs", "2", *FAST, "--no-html", env=RAY_ENV)
+        th.join(5)
         assert r.returncode == 0, r.stderr
-        row = _rows(out)["ping_pong_ball"]
-        assert row["status"] == "designed"
-        _agrees_with_report(out, row)
+        rows = _rows(out)
+        assert rows["ping_pong_ball"]["status"] == "designed"
+        _agrees_with_report(out, rows["ping_pong_ball"])
+        assert len(killed) == 2, killed
+        lost = rows["killed_twice"]
+        assert lost["status"] == "worker-lost" and "died twice (retried once)" in lost["reason"], lost
+        assert not (out / "killed_twice").exists()
     finally:
         subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, env=env, timeout=120)
         t_end = time.monotonic() + 30
@@ -365,3 +388,28 @@ def test_a_progress_bar_over_the_parts_on_a_terminal(tmp_path):
     text = err.decode(errors="replace")
     assert p.returncode == 0 and "gafd-cad batch" in text and "2/2" in text, text
     assert re.search(r"\[\d\d:\d\d<\d\d:\d\d", text) and ("part/s" in text or "s/part" in text), text  # elapsed<ETA
+
+
+def test_inputs_folders_files_and_a_manifest_with_unique_folder_names(tmp_path):
+    from gafd_cad.batch.cli import split
+    from gafd_cad.batch.inputs import collect
+    from gafd_cad.errors import UsageError
+
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        shutil.copy(PARTS / "ping_pong_ball.step", tmp_path / sub / "ball.STEP")
+    (tmp_path / "a" / "notes.txt").write_text("not a part")
+    (tmp_path / "m.csv").write_text("Part,Grasp,part material\na/ball.STEP,internal,pla\n")
+    jobs = collect([str(tmp_path / "a"), str(tmp_path / "b"), str(tmp_path / "m.csv")])
+    assert [j.name for j in jobs] == ["a__ball", "b__ball", "a__ball__2"]
+    assert jobs[2].path == tmp_path / "a" / "ball.STEP" and jobs[2].options == ("--grasp", "internal",
+                                                                                 "--part-material", "pla")
+    assert jobs[2].argv(("--points", "60"), "onrobot_rg2") == [str(tmp_path / "a" / "ball.STEP"), "onrobot_rg2",
+                                                              "--points", "60", "--grasp", "internal",
+                                                              "--part-material", "pla"]
+    own, common = split(["dir", "-o", "out", "--jobs", "2", "--points", "60", "--no-verify", "--trials=5",
+                         "--resume", "robotiq_2f85"])
+    assert own == ["dir", "-o", "out", "--jobs", "2", "--resume", "robotiq_2f85"]
+    assert common == ["--points", "60", "--no-verify", "--trials=5"]
+    with pytest.raises(UsageError, match="use --timeout-per-part"):
+        split(["dir", "-o", "out", "--timeout", "5"])

@@ -98,14 +98,20 @@ def _slug(text: str) -> str:
 
 
 def _named(jobs: list[PartJob]) -> list[PartJob]:
-    """Folder names: the file's stem, made unique by its parent folders where stems repeat (and a
-    counter where even they do, e.g. one file listed twice with other options)."""
-    stems = [_slug(j.path.stem) for j in jobs]
+    """Folder names: the file's stem; where stems repeat, with as many of its parent folders as
+    tell the files apart (and a counter where even they do not, e.g. one file listed twice)."""
+    stems = [_slug(j.path.stem).lower() for j in jobs]
     names = []
     for j, s in zip(jobs, stems):
-        name = s
-        if stems.count(s) > 1:
-            name = _slug("__".join([*j.path.resolve().parent.parts[-2:], j.path.stem]))
+        same = [k.path.resolve() for k, t in zip(jobs, stems) if t == s]
+        depth, name = 0, _slug(j.path.stem)
+        while len(set(same)) > 1 and depth < len(j.path.resolve().parts) - 1:
+            depth += 1
+            mine = j.path.resolve().parent.parts[-depth:]
+            if sum(1 for q in set(same) if q.parent.parts[-depth:] == mine) == 1:
+                break
+        if depth:
+            name = _slug("__".join([*j.path.resolve().parent.parts[-depth:], j.path.stem]))
         names.append(name)
     out, seen = [], {}
     for j, name in zip(jobs, names):
