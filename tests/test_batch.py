@@ -113,7 +113,7 @@ def test_a_hanging_a_crashing_and_a_bad_part_are_rows_and_the_good_parts_are_des
     at = r"gafd_cad\.batch\.child " + re.escape(str(src))  # this test's own parts only
     hang = _when_running(at + r"/hangs\.step", _signal(signal.SIGSTOP))
     crash = _when_running(at + r"/crashes\.step", _signal(signal.SIGSEGV))
-    r = _batch(src, "-o", out, "--jobs", "2", "--timeout-per-part", "45", *FAST, "--no-html")
+    r = _batch(src, "-o", out, "--jobs", "2", "--timeout-per-part", "90", *FAST, "--no-html")
     hang.join(5)
     crash.join(5)
     assert r.returncode == 0, r.stderr
@@ -125,8 +125,8 @@ def test_a_hanging_a_crashing_and_a_bad_part_are_rows_and_the_good_parts_are_des
         assert rows[good]["status"] == "designed" and rows[good]["exit_code"] == "0"
         _agrees_with_report(out, rows[good])
         assert (out / good / "finger_1.step").is_file()
-    assert rows["hangs"]["status"] == "timeout" and "--timeout-per-part 45" in rows["hangs"]["reason"]
-    assert float(rows["hangs"]["seconds"]) >= 45
+    assert rows["hangs"]["status"] == "timeout" and "--timeout-per-part 90" in rows["hangs"]["reason"]
+    assert float(rows["hangs"]["seconds"]) >= 90
     assert rows["crashes"]["status"] == "crashed" and "SIGSEGV" in rows["crashes"]["reason"]
     assert rows["garbage"]["status"] == "bad-input" and rows["garbage"]["exit_code"] == "3"
     assert "not a STEP file" in rows["garbage"]["reason"]

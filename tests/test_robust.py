@@ -97,3 +97,25 @@ def test_the_ranking_is_reported_both_ways(ball_run):
     page = (out / "report.html").read_text()
     assert "By nominal epsilon (the seed's Table 1)" in page and "By robust score (realisable sets)" in page
     assert f"ranking   by robust; the robust pass scored {rk['sets']} sets" in r.stdout
+
+
+def test_embree_and_the_numpy_fallback_find_the_same_hits(ball):
+    """The ray caster's two engines agree: the same triangles, the same points on the ball's mesh
+    (which lie on its 20 mm sphere within the tessellation's sag)."""
+    c = ball.cloud
+    caster = robust.Caster(c.mesh_nodes, c.mesh_triangles, c.mesh_normals)
+    if caster.engine != "embree":
+        pytest.skip("embreex is not installed")
+    rng = np.random.default_rng(3)
+    centre = ball.part.center_of_mass_mm
+    dirs = rng.normal(size=(200, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    origins = centre - 60.0 * dirs + rng.uniform(-5, 5, size=(200, 3))
+    p_e, n_e, hit_e = caster.first_hits(origins, dirs)
+    brute = caster._brute(origins, dirs)
+    caster._embree = None
+    p_b, n_b, hit_b = caster.first_hits(origins, dirs)
+    assert hit_e.sum() > 150 and (hit_e == hit_b).all() and (brute >= 0).sum() == hit_b.sum()
+    assert np.allclose(p_e[hit_e], p_b[hit_b], atol=1e-9) and np.allclose(n_e[hit_e], n_b[hit_b], atol=1e-9)
+    r = np.linalg.norm(p_b[hit_b] - centre, axis=1)
+    assert np.all(np.abs(r - 20.0) < 0.2)

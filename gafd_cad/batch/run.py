@@ -193,7 +193,7 @@ def execute(jobs: list[PartJob], s: BatchSettings, show_progress: bool, ray=None
     except KeyboardInterrupt:
         for n in order:
             if recs[n].status == "pending":
-                recs[n].status, recs[n].reason = "interrupted", "the batch was interrupted before this part ran"
+                recs[n].status, recs[n].reason = "interrupted", "the batch was interrupted before this part finished"
         publish()
         raise
     finally:

@@ -92,17 +92,9 @@ class Caster:
         if hit.any():
             f = self.F[tri[hit]]
             a, b, c = self.V[f[:, 0]], self.V[f[:, 1]], self.V[f[:, 2]]
-            e1, e2 = b - a, c - a
             oo, dd = o[hit], d[hit]
-            # the hit in double precision on the triangle the cast found (Moller-Trumbore)
-            h = np.cross(dd, e2)
-            det = np.einsum("ij,ij->i", e1, h)
-            inv = 1.0 / np.where(np.abs(det) > 1e-300, det, 1e-300)
-            s = oo - a
-            u = inv * np.einsum("ij,ij->i", s, h)
-            q = np.cross(s, e1)
-            v = inv * np.einsum("ij,ij->i", dd, q)
-            t = inv * np.einsum("ij,ij->i", e2, q)
+            # the hit in double precision on the triangle the cast found
+            u, v, t, _ = _moller_trumbore(oo, dd, a, b - a, c - a, eps=1e-300)
             pts[hit] = oo + t[:, None] * dd
             w = np.clip(np.column_stack([1.0 - u - v, u, v]), 0.0, 1.0)
             n = np.einsum("ij,ijk->ik", w, self.N[f])
@@ -115,19 +107,28 @@ class Caster:
         e1, e2 = b - a, c - a
         out = np.full(len(origins), -1, dtype=np.int64)
         for i, (o, d) in enumerate(zip(origins, dirs)):
-            h = np.cross(d, e2)
-            det = np.einsum("ij,ij->i", e1, h)
-            ok = np.abs(det) > 1e-12
-            inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-            s = o - a
-            u = inv * np.einsum("ij,ij->i", s, h)
-            q = np.cross(s, e1)
-            v = inv * (q @ d)
-            t = inv * np.einsum("ij,ij->i", e2, q)
+            u, v, t, ok = _moller_trumbore(o, d, a, e1, e2)
             good = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
             if good.any():
                 out[i] = np.flatnonzero(good)[np.argmin(t[good])]
         return out
+
+
+def _moller_trumbore(o, d, a, e1, e2, eps: float = 1e-12):
+    """Barycentric u, v and ray parameter t of rays o + t d on triangles (a, a + e1, a + e2)
+    (Moller-Trumbore; o and d one ray, or one per triangle), and where the ray is not
+    parallel to the triangle."""
+    d = np.broadcast_to(d, e1.shape)
+    h = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, h)
+    ok = np.abs(det) > eps
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = o - a
+    q = np.cross(s, e1)
+    u = inv * np.einsum("ij,ij->i", s, h)
+    v = inv * np.einsum("ij,ij->i", d, q)
+    t = inv * np.einsum("ij,ij->i", e2, q)
+    return u, v, t, ok
 
 
 @dataclass(frozen=True)
