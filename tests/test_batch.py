@@ -347,8 +347,10 @@ def test_ctrl_c_stops_the_batch_and_leaves_the_finished_parts(tmp_path):
     for n in ("zz_1", "zz_2"):
         shutil.copy(PARTS / "ping_pong_ball.step", src / f"{n}.step")
     out = tmp_path / "out"
+    # SIGINT as at a terminal: a process started in the background by a shell inherits it ignored
     p = subprocess.Popen([sys.executable, "-m", "gafd_cad", "batch", str(src), "-o", str(out), "--jobs", "1", *FAST,
-                          "--no-html"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                          "--no-html"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t_end = time.monotonic() + 300
     while time.monotonic() < t_end and not list((out / ".gafd-batch" / "records").glob("*.json")):
         time.sleep(0.2)
