@@ -58,7 +58,8 @@ def options_from(args: argparse.Namespace) -> Options:
     tip = args.tip_size or (None, None)
     design = DesignOptions(tip_width_mm=tip[0], tip_height_mm=tip[1], tip_depth_mm=args.tip_depth,
                            clearance_mm=args.clearance, position_error_mm=args.position_error,
-                           section_mm=args.section, gap_mm=args.gap)
+                           section_mm=args.section, gap_mm=args.gap, tip_style=args.tip_style,
+                           flat_tips=args.tip_style == "pad")
     return Options(
         part=args.part, gripper=args.gripper, out=args.out, points=args.points, seed=args.seed,
         grasp=GraspChoice(args.grasp), finger_material=args.finger_material, part_material=args.part_material,

@@ -225,6 +225,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"the best realisable sets by epsilon scored under pose error (default {D['robust_sets']})")
     d.add_argument("--friction-sigma", type=_nonneg_float, default=D["friction_sigma"], metavar="S",
                    help=f"spread of the friction coefficient in that score (default {D['friction_sigma']:g})")
+    d.add_argument("--tip-style", choices=("imprint", "vee", "pad"), default="imprint",
+                   help="imprint (default): the tip is the part's exact negative at the contact; vee: a V-groove along "
+                        "the approach on a contact of a sphere or of a cylinder along the approach, which pushes a part "
+                        "that arrives up to --position-error off back to the contact (others keep the imprint); pad: "
+                        "a flat pad")
     d.add_argument("--tip-size", type=_floats(2), metavar="W,H",
                    help="fingertip width (across the closing axis) and height (along the approach), mm")
     d.add_argument("--tip-depth", type=_positive_float, metavar="MM",

@@ -32,7 +32,8 @@ class DesignOptions:
     gap_mm: float = 1.0  # free space kept between the fingers and anything they must not touch
     jaw_reserve_mm: float = RULES.jaw_reserve_mm  # stroke kept in hand beyond the grasp
     tip_to_part_top: bool = False  # the tip blocks stop at the part's top (envelope blocks)
-    flat_tips: bool = False  # flat pads at the contacts, no imprint and no lead-in (--method pads)
+    flat_tips: bool = False  # flat pads at the contacts, no imprint and no lead-in (--method pads, --tip-style pad)
+    tip_style: str = "imprint"  # imprint | vee (a V-groove on round contacts, design/vee.py) | pad
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,10 @@ class TipParams:
     clearance: float = 0.0  # offset of the imprint from the workpiece (mm)
     chamfer: float = 0.0  # lead-in chamfer leg on the entry edges (mm)
     z_top: float | None = None  # the block stops here on the gripper's side (an envelope block: the part's top)
+    vee_deg: float = 0.0  # --tip-style vee: the V-groove's half angle (0: the imprint), see design/vee.py
+    vee_radius: float = 0.0  # ... the round part's radius it is laid out for
+    vee_gap: float = 0.0  # ... how far its flanks stand off the part at the nominal pose
+    vee_centre: list | None = None  # ... the round's centre [x, y] in C (the groove is symmetric about it)
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         c = np.asarray(self.contact, dtype=float)
@@ -111,7 +115,7 @@ class FingerParams:
 
 
 def tip_block(tip: TipParams):
-    """The fingertip's block, its entry edges chamfered."""
+    """The fingertip's block, its entry edges chamfered; with a vee, its V-groove cut along z."""
     from ..occ import build
 
     lo, hi = tip.box()
@@ -123,6 +127,12 @@ def tip_block(tip: TipParams):
                  (np.array([xf, hi[1], 0.0]), np.array([0.0, 0.0, 1.0]))]
         leg = min(tip.chamfer, 0.45 * (hi[1] - lo[1]), 0.45 * (hi[2] - lo[2]), 0.45 * (hi[0] - lo[0]))
         block = build.chamfer_box_edges(block, lines, leg)
+    if tip.vee_deg > 0:
+        from .vee import groove
+
+        tri = groove(tip)
+        z0, z1 = lo[2] - 1.0, hi[2] + 1.0
+        block = build.cut(block, build.prism([[x, y, z0] for x, y in tri], (0.0, 0.0, z1 - z0)))
     return block
 
 

@@ -75,6 +75,7 @@ class Layout:
     tip: tuple[float, float, float]  # width, height, depth asked for
     section: tuple[float, float]  # body thickness, width
     gap_mm: float
+    notes: tuple[str, ...] = ()  # what the layout could not do as asked (a vee kept as an imprint ...)
 
     def lengths(self, gripper: Gripper) -> list[float]:
         return [finger_length(gripper, f, self.standoff_mm) for f in self.fingers]

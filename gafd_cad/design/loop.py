@@ -19,7 +19,7 @@ import numpy as np
 
 from ..arrange import Arrangement
 from ..grasp.ranking import GraspCandidate
-from ..kinds import Outcome, Verdict
+from ..kinds import GraspType, Outcome, Verdict
 from ..options import DesignOptions
 from ..tolerances import TOL, Tolerances
 from . import clash
@@ -146,7 +146,19 @@ def plan(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOpti
     pose = place(grasp.points, grasp.inward, grasp.type, setup, tol)
     part_C = part_in_C(arr.part.solid, pose)
     pmesh = PartMesh(pose.to_C(arr.cloud.mesh_nodes), arr.cloud.mesh_triangles, part_C)
-    return pose, part_C, lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, opts)
+    if opts.tip_style != "vee":
+        return pose, part_C, lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, opts)
+    from . import vee
+    from .layout import default_tip
+
+    rounds = vee.round_contacts(grasp, arr, pose)
+    betas = np.where(np.asarray(pose.jaw_of_contact) == 1, -1.0, 1.0)
+    if pose.grasp_type == GraspType.INTERNAL:
+        betas = -betas
+    wide = vee.tip_options(opts, rounds, pose.contacts_C, betas, arr.contact.mu, default_tip(arr.part.size_mm))
+    lay, notes = vee.apply(lay_out(pose, arr.gripper, pmesh, arr.part.size_mm, wide), rounds, pose.contacts_C,
+                           arr.contact.mu)
+    return pose, part_C, replace(lay, notes=notes)
 
 
 def build_design(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: DesignOptions, pose: GraspPose,
@@ -166,7 +178,7 @@ def build_design(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: De
     check = clash.check_motion([(b.params.name, b.params.jaw, b.solid) for b in fingers], part_C,
                                lay.boxes(arr.gripper), lay.jaw_grasp_mm, lay.jaw_approach_mm, pose.table_z_C,
                                lay.thinnest_mm(arr.gripper), tol, obstacles, opts.gap_mm)
-    notes = tuple(n for b in fingers for n in b.notes)
+    notes = tuple(lay.notes) + tuple(n for b in fingers for n in b.notes)
     return Design(grasp, pose, lay, fingers, part_C, setup, opts, check.scene, check.pairs, check.poses, check.step_mm,
                   check.lift_mm, payload=payload, notes=notes)
 

@@ -44,6 +44,25 @@ def box(lo, hi) -> TopoDS_Shape:
     return b.Solid()
 
 
+def prism(polygon, direction) -> TopoDS_Shape:
+    """The solid swept by a closed planar polygon ((n, 3) corners) along the vector ``direction``."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.gp import gp_Vec
+
+    poly = BRepBuilderAPI_MakePolygon()
+    for q in np.asarray(polygon, dtype=float):
+        poly.Add(gp_Pnt(*q))
+    poly.Close()
+    face = BRepBuilderAPI_MakeFace(poly.Wire(), True)
+    if not face.IsDone():
+        raise OccError("the prism's polygon is not a planar face")
+    mk = BRepPrimAPI_MakePrism(face.Face(), gp_Vec(*map(float, direction)))
+    mk.Build()
+    if not mk.IsDone():
+        raise OccError("BRepPrimAPI_MakePrism failed")
+    return mk.Shape()
+
+
 def cylinder(base, axis, radius: float, height: float) -> TopoDS_Shape:
     c = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(*map(float, base)), gp_Dir(*map(float, axis))), float(radius),
                                  float(height))

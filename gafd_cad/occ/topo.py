@@ -158,3 +158,22 @@ __all__ = [
     "subshapes",
     "volume_props",
 ]
+
+
+def round_surface(face) -> tuple[str, float, np.ndarray, np.ndarray] | None:
+    """("cylinder" or "sphere", radius, axis (a unit vector; any for a sphere), centre on the axis)
+    of a face whose surface is one of them; None otherwise."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Sphere
+
+    ad = BRepAdaptor_Surface(face)
+    k = ad.GetType()
+    if k == GeomAbs_Cylinder:
+        c = ad.Cylinder()
+        ax, o = c.Axis().Direction(), c.Axis().Location()
+        return "cylinder", float(c.Radius()), np.array([ax.X(), ax.Y(), ax.Z()]), np.array([o.X(), o.Y(), o.Z()])
+    if k == GeomAbs_Sphere:
+        sp = ad.Sphere()
+        o = sp.Location()
+        return "sphere", float(sp.Radius()), np.array([0.0, 0.0, 1.0]), np.array([o.X(), o.Y(), o.Z()])
+    return None
