@@ -31,6 +31,28 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 900) -> subpro
                           cwd=cwd, timeout=timeout)
 
 
+def run_on_a_terminal(args, cwd=None):
+    """Run the CLI with stderr on a pseudo-terminal (as a user at a shell) and collect both."""
+    import pty
+
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", *map(str, args)], stdout=subprocess.PIPE,
+                         stderr=slave, cwd=cwd)
+    os.close(slave)
+    err = b""
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        err += chunk
+    out, _ = p.communicate(timeout=600)
+    os.close(master)
+    return p.returncode, out.decode(), err.decode(errors="replace")
+
+
 def one_line_error(r: subprocess.CompletedProcess, code: int, pattern: str, out: Path) -> str:
     """A failed run as the brief wants it: exit ``code``, one line on stderr matching
     ``pattern``, no traceback, nothing in the output folder. Returns the line."""

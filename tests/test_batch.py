@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PARTS, run_cli
+from conftest import PARTS, run_cli, run_on_a_terminal
 
 FAST = ("--points", "60", "--no-verify")
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -368,28 +368,12 @@ def test_ctrl_c_stops_the_batch_and_leaves_the_finished_parts(tmp_path):
 
 
 def test_a_progress_bar_over_the_parts_on_a_terminal(tmp_path):
-    import pty
-
     (tmp_path / "a.step").write_text("not a step file")
     (tmp_path / "b.step").write_text("nor this one")
-    master, slave = pty.openpty()
-    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", "batch", str(tmp_path), "-o", str(tmp_path / "out")],
-                         stdout=subprocess.PIPE, stderr=slave)
-    os.close(slave)
-    err = b""
-    while True:
-        try:
-            chunk = os.read(master, 65536)
-        except OSError:
-            break
-        if not chunk:
-            break
-        err += chunk
-    p.communicate(timeout=120)
-    os.close(master)
-    text = err.decode(errors="replace")
-    assert p.returncode == 0 and "gafd-cad batch" in text and "2/2" in text, text
+    code, _, text = run_on_a_terminal(["batch", tmp_path, "-o", tmp_path / "out"])
+    assert code == 0 and "gafd-cad batch" in text and "2/2" in text, text
     assert re.search(r"\[\d\d:\d\d<\d\d:\d\d", text) and ("part/s" in text or "s/part" in text), text  # elapsed<ETA
+
 
 
 def test_inputs_folders_files_and_a_manifest_with_unique_folder_names(tmp_path):

@@ -4,15 +4,13 @@ terminal, and the quiet / verbose / JSON modes."""
 from __future__ import annotations
 
 import csv
-import os
 import re
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import PARTS, run_cli
+from conftest import PARTS, run_cli, run_on_a_terminal
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -47,30 +45,8 @@ def test_every_image_loads_in_headless_chromium(which, ball_run, cap_run, tmp_pa
     assert total >= 7 and loaded == total
 
 
-def _run_on_a_terminal(args, cwd):
-    """Run the CLI with stderr on a pseudo-terminal (as a user at a shell) and collect both."""
-    import pty
-
-    master, slave = pty.openpty()
-    p = subprocess.Popen([sys.executable, "-m", "gafd_cad", *map(str, args)], stdout=subprocess.PIPE,
-                         stderr=slave, cwd=cwd)
-    os.close(slave)
-    err = b""
-    while True:
-        try:
-            chunk = os.read(master, 65536)
-        except OSError:
-            break
-        if not chunk:
-            break
-        err += chunk
-    out, _ = p.communicate(timeout=600)
-    os.close(master)
-    return p.returncode, out.decode(), err.decode(errors="replace")
-
-
 def test_progress_bars_on_a_terminal_only(tmp_path):
-    code, out, err = _run_on_a_terminal([PARTS / "ping_pong_ball.step", "-o", tmp_path / "t", "--no-html"], tmp_path)
+    code, out, err = run_on_a_terminal([PARTS / "ping_pong_ball.step", "-o", tmp_path / "t", "--no-html"], tmp_path)
     assert code == 0
     assert "gafd-cad: grasp sets" in err and "gafd-cad: design attempts" in err
     # the verification: a bar over the collision bodies (part, fingers, then the finer pass), then the picks

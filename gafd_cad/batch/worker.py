@@ -64,22 +64,24 @@ def session_pids(sid: int) -> list[int]:
     return out
 
 
+def _field_kb(path: str, key: str) -> float | None:
+    """A ``Key:  N kB`` line of a /proc file, in kB."""
+    try:
+        with open(path) as f:
+            for line in f:
+                if line.startswith(key):
+                    return float(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 def _pss_mb(pid: int) -> float:
-    try:
-        with open(f"/proc/{pid}/smaps_rollup") as f:
-            for line in f:
-                if line.startswith("Pss:"):
-                    return int(line.split()[1]) / 1024.0
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1]) / 1024.0
-    except (OSError, ValueError, IndexError):
-        pass
-    return 0.0
+    """The process's proportional set size (its resident size where the kernel has no smaps_rollup)."""
+    kb = _field_kb(f"/proc/{pid}/smaps_rollup", "Pss:")
+    if kb is None:
+        kb = _field_kb(f"/proc/{pid}/status", "VmRSS:")
+    return (kb or 0.0) / 1024.0
 
 
 def kill_session(sid: int, sig: int = signal.SIGKILL) -> None:
