@@ -93,10 +93,8 @@ def kill_session(sid: int, sig: int = signal.SIGKILL) -> None:
 
 
 class Running:
-    """The processes the workers of this batch have started, so an interrupt can stop them."""
+    """Set on an interrupt: every worker stops its part's session and returns."""
 
-    lock = threading.Lock()
-    sids: set[int] = set()
     stopping = threading.Event()
 
 
@@ -119,8 +117,6 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
             return Outcome(None, "interrupt", 0.0, 0.0, worker, "")
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=lf, stderr=subprocess.STDOUT, env=env,
                                 start_new_session=True)
-        with Running.lock:
-            Running.sids.add(proc.pid)
         try:
             while proc.poll() is None:
                 pids = session_pids(proc.pid)
@@ -147,8 +143,6 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
                     pass
         finally:
             kill_session(proc.pid)  # workers a crash left behind
-            with Running.lock:
-                Running.sids.discard(proc.pid)
             _sweep(dest)
     if not killed and proc.returncode in NO_DESIGN_CODES:  # the part loads: a picture of it for the index
         argv = list(task.argv)
