@@ -21,18 +21,20 @@ from gafd_cad.verify.stage import geometry, wilson_lower
 mujoco = pytest.importorskip("mujoco")
 
 
-def _pick(inp, force):
-    part, fingers = geometry(inp, 0.2, 0.5, (0.0, 0.0))
-    s = scene.SimSettings()
+def _pick(inp, force, tips_as=scene.SimSettings.tips_as):
+    part, fingers = geometry(inp, 0.2, 0.5, (0.0, 0.0), tips_as=tips_as)
+    s = scene.SimSettings(tips_as=tips_as)
     sc = scene.build(inp, part, fingers, s, force)
     return trial.Pick(sc.model(), trial.PickSpec.of(inp), s, force)
 
 
-def test_pads_at_the_centre_of_mass_slip_at_weight_over_two_mu():
-    """Hand physics: two flat pads hold a box by friction alone until 2 mu F < m g."""
+@pytest.mark.parametrize("tips_as", ["hfield", "cells"])
+def test_pads_at_the_centre_of_mass_slip_at_weight_over_two_mu(tips_as):
+    """Hand physics: two flat pads hold a box by friction alone until 2 mu F < m g, with the
+    fingertips as height fields (the default) or as exact convex cells (native CCD)."""
     inp = box_grasp(mu=0.5)
     expect = inp.weight_n / (2 * inp.mu)
-    pick = _pick(inp, 2.5 * expect)
+    pick = _pick(inp, 2.5 * expect, tips_as)
     found = pick.grip_ramp(2.5 * expect, 0.2 * expect)
     assert abs(found / expect - 1) < 0.10, (found, expect)
 

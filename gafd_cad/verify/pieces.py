@@ -28,11 +28,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from .. import __version__
 from ..meshquery import MeshQuery
 from .fingerprint import cache_root, ocp_version, signature
+from . import hulls
+from .hulls import bulge_mm, clip_outside, dense_bulge_mm, hull
 
 log = logging.getLogger(__name__)
 
@@ -73,29 +74,46 @@ class Body:
 
 
 # --------------------------------------------------------------------------- fingers
-def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm: float) -> Body:
+def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm: float,
+                tips_as: str = "hfield") -> Body:
     """A finger: a height field per fingertip (``tips``: TipParams), cells for the rest, its
-    plate (``plate``: lo, hi) filled: nothing enters the screw holes, and they would cost cells."""
+    plate (``plate``: lo, hi) filled: nothing enters the screw holes, and they would cost cells.
+    With ``tips_as="cells"`` the fingertips are exact convex cells too, within ``error_mm``
+    (MuJoCo collides them pair by pair with the part's cells, no height field's prisms)."""
     from ..occ import build
 
+    cells = tips_as == "cells"
     key = _key("finger", solid, [(t.box(), t.beta) for t in tips] + [(plate, 0)], error_mm, coarse_error_mm,
-               STEP_MM, STEP_RAMP_MM)
+               STEP_MM, STEP_RAMP_MM, *(("cells",) if cells else ()))
     hit = _load(key)
     if hit is not None:
         return hit
     t0 = time.perf_counter()
-    hfields = tuple(tip_hfield(solid, t, error_mm) for t in tips)
+    hfields = () if cells else tuple(tip_hfield(solid, t, error_mm) for t in tips)
     rest = build.fuse(solid, build.box(*plate))
+    regions = []
     for t in tips:
         lo, hi = t.box()
+        if cells:
+            regions.append((np.minimum(lo, hi) - 1.0, np.maximum(lo, hi) + 1.0))
+            continue
         rest = build.cut(rest, build.box(lo - np.array([0, 1e-3, 1e-3]), hi + np.array([0, 1e-3, 1e-3])))
-    pieces, rest_err = octree_pieces(rest, [], error_mm, coarse_error_mm)
-    err = max([h.error_mm for h in hfields] + [0.0])
+    pieces, rest_err = octree_pieces(rest, regions, error_mm, coarse_error_mm)
+    if cells:  # the error where the part meets the finger: the tips' cells
+        tip_cells = [P for P in pieces if any(_overlaps(P, r) for r in regions)]
+        err = rest_err if not tip_cells else dense_bulge_mm(solid, tip_cells)
+    else:
+        err = max([h.error_mm for h in hfields] + [0.0])
     body = Body(name, tuple(pieces), hfields, err, time.perf_counter() - t0,
                 stats={"cells": len(pieces), "cells_error_mm": rest_err,
-                       "hfield_spacing_mm": hfields[0].spacing_mm if hfields else None})
+                       "hfield_spacing_mm": hfields[0].spacing_mm if hfields else None, "tips_as": tips_as})
     _save(key, body)
     return body
+
+
+def _overlaps(P: np.ndarray, box) -> bool:
+    lo, hi = box
+    return bool(np.all(P.max(axis=0) >= lo) and np.all(P.min(axis=0) <= hi))
 
 
 def tip_hfield(solid, tip, error_mm: float) -> HField:
@@ -205,56 +223,15 @@ def part_body(name: str, solid, regions, error_mm: float, coacd_threshold: float
     rest = []
     if coacd_threshold is not None:
         Vc, Fc = mesh.shape_mesh(solid, 0.05)
-        rest = [q for p in _coacd(Vc, Fc, coacd_threshold) for q in _clip_outside(p, regions)]
+        rest = [q for p in _coacd(Vc, Fc, coacd_threshold) for q in clip_outside(p, regions)]
         stats.update(coacd_pieces=len(rest), coacd_threshold=coacd_threshold,
                      coacd_error_mm=bulge_mm(rest, MeshQuery(Vc, Fc)))
     Vh, _ = mesh.shape_mesh(solid, max(0.01, error_mm / 2))
-    support = _hull(Vh)
+    support = hull(Vh)
     out = Body(name, tuple(p for p in inner + rest if len(p) >= 4), (), err, time.perf_counter() - t0,
                stats=stats, support=support)
     _save(key, out)
     return out
-
-
-def _clip_outside(P: np.ndarray, regions) -> list[np.ndarray]:
-    """The convex hull of ``P`` less the region boxes, as convex pieces: for each box, the hull's
-    parts beyond each of the box's six planes (overlapping, which collision does not mind)."""
-    pieces = [P]
-    for lo, hi in regions:
-        nxt = []
-        for Q in pieces:
-            qlo, qhi = Q.min(axis=0), Q.max(axis=0)
-            if np.any(qhi <= lo) or np.any(qlo >= hi):
-                nxt.append(Q)  # misses the box
-                continue
-            for axis in range(3):
-                for side, level in ((-1.0, lo[axis]), (1.0, hi[axis])):
-                    R = _halfspace(Q, axis, side, level)
-                    if R is not None:
-                        nxt.append(R)
-        pieces = nxt
-    return pieces
-
-
-def _halfspace(P: np.ndarray, axis: int, side: float, level: float) -> np.ndarray | None:
-    """The hull of P cut to side * (x[axis] - level) >= 0: its vertices there and its edges' crossings."""
-    s = side * (P[:, axis] - level)
-    if np.all(s <= 1e-9):
-        return None
-    if np.all(s >= -1e-9):
-        return P
-    try:
-        h = ConvexHull(P)
-    except (QhullError, ValueError):
-        return None
-    edges = {tuple(sorted((a, b))) for t in h.simplices for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
-    out = [P[s > 0]]
-    for a, b in edges:
-        if s[a] * s[b] < 0:
-            w = s[a] / (s[a] - s[b])
-            out.append((P[a] + w * (P[b] - P[a]))[None])
-    Q = _hull(np.vstack(out))
-    return Q if len(Q) >= 4 else None
 
 
 def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
@@ -263,7 +240,7 @@ def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
     coacd.set_log_level("error")
     parts = coacd.run_coacd(coacd.Mesh(np.asarray(V, float), np.asarray(F, np.int64)), threshold=threshold,
                             seed=0, mcts_iterations=100, max_ch_vertex=128)
-    return [_hull(pv) for pv, _ in parts]
+    return [hull(pv) for pv, _ in parts]
 
 
 # --------------------------------------------------------------------------- exact cells
@@ -296,11 +273,11 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
         err = error_mm if near else coarse_error_mm
         # the hull of a tessellation half the error fine: it lies at most that much inside the surface
         V, F = mesh.shape_mesh(piece, max(1e-3, err / 2))
-        hull = _hull(V)
+        H = hull(V)
         split = size > 2 * min_cell_mm
-        bulge = bulge_mm([hull], MeshQuery(V, F))
+        bulge = bulge_mm([H], MeshQuery(V, F))
         if not split.any() or bulge <= err:
-            out.append(hull)
+            out.append(H)
             worst = max(worst, bulge)
             continue
         # halve the longest side (and any side within a factor 1.5 of it)
@@ -331,36 +308,6 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
     return out
 
 
-def _hull(V: np.ndarray) -> np.ndarray:
-    V = np.unique(np.round(np.asarray(V, float), 9), axis=0)
-    try:
-        return V[ConvexHull(V).vertices]
-    except (QhullError, ValueError):
-        return V  # flat or tiny: MuJoCo refuses fewer than 4 vertices, the caller drops it
-
-
-def bulge_mm(pieces, body: MeshQuery, regions=None) -> float:
-    """The farthest any piece's hull reaches outside the body (mm): hull facets' centres, edge
-    midpoints and vertices outside the body, at their distance to its surface; with
-    ``regions``, of the probes inside those boxes only."""
-    worst = 0.0
-    for P in pieces:
-        try:
-            h = ConvexHull(P)
-        except (QhullError, ValueError):
-            continue
-        tri = P[h.simplices]
-        probes = np.vstack([tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2,
-                            (tri[:, 2] + tri[:, 0]) / 2, P])
-        outside = ~body.contains(probes)
-        if regions:
-            outside &= np.any([np.all((probes >= lo) & (probes <= hi), axis=1) for lo, hi in regions], axis=0)
-        if outside.any():
-            d = body.distances(probes[outside], 50.0)
-            worst = max(worst, float(np.max(np.where(np.isfinite(d), d, 50.0))))
-    return worst
-
-
 # --------------------------------------------------------------------------- cache
 def cache_dir() -> Path:
     return cache_root() / "pieces"
@@ -372,7 +319,8 @@ def _key(kind: str, solid, extra, *params) -> str:
     h.update(signature(solid).encode())  # the geometry, not its tessellation
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
     h.update(json.dumps([list(params), FORMAT, __version__, ocp_version()]).encode())
-    h.update(Path(__file__).read_bytes())  # this code: a change to it builds the pieces again
+    for src in (__file__, hulls.__file__):  # this code: a change to it builds the pieces again
+        h.update(Path(src).read_bytes())
     return h.hexdigest()[:32]
 
 

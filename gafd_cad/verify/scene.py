@@ -39,8 +39,9 @@ class SimSettings:
     solver_iterations: int = 100
     solref: tuple[float, float] = (0.001, 1.0)  # contact time constant >= 2 timesteps, critical damping
     solimp: tuple[float, float, float] = (0.99, 0.999, 0.0005)  # width 0.5 mm
-    #: MuJoCo 4.0.1's native CCD returns no contacts between mesh and hfield geoms: libccd
-    native_ccd: bool = False
+    #: MuJoCo's native CCD (GJK/EPA, several contacts a pair); None: on unless the tips are height
+    #: fields (MuJoCo 4.0.1's native CCD returns no contacts between mesh and hfield geoms: libccd)
+    native_ccd: bool | None = None
     table_mu: float = 0.5
     #: the table's rolling friction (m): a part resting on one point does not drift before closing
     table_rolling_m: float = 0.001
@@ -61,11 +62,16 @@ class SimSettings:
     rotary_deg: float = 10.0  # rotary shake: amplitude about each hand axis, through the flange
     rotary_hz: float = 3.0
     shake_periods: int = 1  # per axis, under a Hann window (smooth start and end), scaled to the peak
-    #: a fingertip's height field as MuJoCo's hfield, or as one convex column per grid cell
+    #: a fingertip as exact convex cells ("cells"), as its height field: MuJoCo's hfield
+    #: ("hfield"), or one convex column per grid cell ("columns")
     tips_as: str = "hfield"
     #: MuJoCo's per-model arena: a part resting on many cells makes many contacts, and a wrapped
     #: (--closure form) fingertip many more; MuJoCo 4.0.1 crashes once they overflow it
     arena_mb: int = 256
+
+    @property
+    def ccd_native(self) -> bool:
+        return self.native_ccd if self.native_ccd is not None else self.tips_as != "hfield"
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -216,7 +222,7 @@ def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_
   <size memory="{s.arena_mb}M"/>
   <option timestep="{s.timestep_s:g}" integrator="{s.integrator}" cone="{s.cone}" impratio="{s.impratio:g}"
           noslip_iterations="{s.noslip_iterations}" iterations="{s.solver_iterations}">
-    <flag nativeccd="{'enable' if s.native_ccd else 'disable'}"/>
+    <flag nativeccd="{'enable' if s.ccd_native else 'disable'}"/>
   </option>
   <default>
     <geom solref="{r[0]:g} {r[1]:g}" solimp="{_fmt(s.solimp)}" density="0"/>

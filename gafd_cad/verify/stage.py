@@ -92,7 +92,8 @@ def regions(inp: SimInputs, error=(2.0, 5.0), margin: float = 1.0) -> list[tuple
     return out
 
 
-def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0), step=None):
+def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0), step=None,
+             tips_as: str = "hfield"):
     """The collision bodies of the part and the fingers; ``step()`` after each (a progress bar:
     on a machined part each can take a minute)."""
     part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error), error_mm)
@@ -100,7 +101,8 @@ def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error
         step()
     fingers = []
     for f in inp.fingers:
-        fingers.append(pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm))
+        fingers.append(pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm,
+                                           "cells" if tips_as == "cells" else "hfield"))
         if step:
             step()
     return part, fingers
@@ -174,7 +176,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         passes = 2 if opts.refine_trials > 0 else 1  # the refine pass builds them again, twice finer
         step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
         part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
-                                 step)
+                                 step, opts.settings.tips_as)
         sc = build(inp, part, fingers, opts.settings, force)
         bodies = [part] + fingers
     else:
@@ -288,7 +290,7 @@ def _mujoco_version() -> str:
 def _refine(inp, opts, force, spec, errors, results, workers, step=None) -> dict:
     """The first ``refine_trials`` trials again with a twice finer collision geometry."""
     part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
-                             (_error_mm(opts, inp), opts.pose_error_deg), step)
+                             (_error_mm(opts, inp), opts.pose_error_deg), step, opts.settings.tips_as)
     sc = build(inp, part, fingers, opts.settings, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
     store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)

@@ -1,0 +1,99 @@
+"""Convex hulls of collision pieces and how far they reach outside the solid they stand for."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from ..meshquery import MeshQuery
+
+
+def clip_outside(P: np.ndarray, regions) -> list[np.ndarray]:
+    """The convex hull of ``P`` less the region boxes, as convex pieces: for each box, the hull's
+    parts beyond each of the box's six planes (overlapping, which collision does not mind)."""
+    pieces = [P]
+    for lo, hi in regions:
+        nxt = []
+        for Q in pieces:
+            qlo, qhi = Q.min(axis=0), Q.max(axis=0)
+            if np.any(qhi <= lo) or np.any(qlo >= hi):
+                nxt.append(Q)  # misses the box
+                continue
+            for axis in range(3):
+                for side, level in ((-1.0, lo[axis]), (1.0, hi[axis])):
+                    R = halfspace(Q, axis, side, level)
+                    if R is not None:
+                        nxt.append(R)
+        pieces = nxt
+    return pieces
+
+
+def halfspace(P: np.ndarray, axis: int, side: float, level: float) -> np.ndarray | None:
+    """The hull of P cut to side * (x[axis] - level) >= 0: its vertices there and its edges' crossings."""
+    s = side * (P[:, axis] - level)
+    if np.all(s <= 1e-9):
+        return None
+    if np.all(s >= -1e-9):
+        return P
+    try:
+        h = ConvexHull(P)
+    except (QhullError, ValueError):
+        return None
+    edges = {tuple(sorted((a, b))) for t in h.simplices for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    out = [P[s > 0]]
+    for a, b in edges:
+        if s[a] * s[b] < 0:
+            w = s[a] / (s[a] - s[b])
+            out.append((P[a] + w * (P[b] - P[a]))[None])
+    Q = hull(np.vstack(out))
+    return Q if len(Q) >= 4 else None
+
+
+def hull(V: np.ndarray) -> np.ndarray:
+    V = np.unique(np.round(np.asarray(V, float), 9), axis=0)
+    try:
+        return V[ConvexHull(V).vertices]
+    except (QhullError, ValueError):
+        return V  # flat or tiny: MuJoCo refuses fewer than 4 vertices, the caller drops it
+
+
+def bulge_mm(pieces, body: MeshQuery, regions=None) -> float:
+    """The farthest any piece's hull reaches outside the body (mm): hull facets' centres, edge
+    midpoints and vertices outside the body, at their distance to its surface; with
+    ``regions``, of the probes inside those boxes only."""
+    worst = 0.0
+    for P in pieces:
+        try:
+            h = ConvexHull(P)
+        except (QhullError, ValueError):
+            continue
+        tri = P[h.simplices]
+        probes = np.vstack([tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2,
+                            (tri[:, 2] + tri[:, 0]) / 2, P])
+        outside = ~body.contains(probes)
+        if regions:
+            outside &= np.any([np.all((probes >= lo) & (probes <= hi), axis=1) for lo, hi in regions], axis=0)
+        if outside.any():
+            d = body.distances(probes[outside], 50.0)
+            worst = max(worst, float(np.max(np.where(np.isfinite(d), d, 50.0))))
+    return worst
+
+
+def dense_bulge_mm(solid, cells) -> float:
+    """The largest bulge of the tips' cells over the finger (mm), probed densely: 40 random
+    points on every hull facet besides its centre, edge midpoints and vertices."""
+    from ..occ import mesh
+
+    V, F = mesh.shape_mesh(solid, 0.01)
+    body = MeshQuery(V, F)
+    rng = np.random.default_rng(0)
+    dense = []
+    for P in cells:
+        try:
+            h = ConvexHull(P)
+        except (QhullError, ValueError):
+            continue
+        tri = P[h.simplices]
+        w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(tri), 40))
+        dense.append(np.vstack([P, np.einsum("tkj,tjd->tkd", w, tri).reshape(-1, 3)]))
+    return bulge_mm(dense, body) if dense else 0.0
