@@ -273,7 +273,8 @@ def test_ray_local_gives_the_summary_of_the_local_pool_and_retries_a_killed_work
 
     kill_worker = _killer(killed)
     th = _when_running(r"gafd_cad\.batch\.child " + re.escape(str(src)) + r"/ping_pong_ball\.step", kill_worker)
-    r = _batch(src, "-o", viaray, "--jobs", "2", "--ray", "local", *FAST, "--no-html")
+    # one core: the second part's task is submitted when the first finishes (the window of tasks in flight)
+    r = _batch(src, "-o", viaray, "--jobs", "1", "--ray", "local", *FAST, "--no-html")
     th.join(5)
     assert r.returncode == 0, r.stderr
     assert killed, "no Ray worker was found to kill"

@@ -311,10 +311,13 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
-def test_a_killed_run_leaves_no_worker(ball_run, tmp_path):
+@pytest.mark.parametrize("sig", ["SIGKILL", "SIGTERM"])
+def test_a_killed_run_leaves_no_worker(ball_run, tmp_path, sig):
     """kill -9 of a verification (the OOM killer, a CI timeout) while its process pool works: the
-    workers go with it, none goes on burning a core.  ``gafd-cad verify --fresh`` on a copy of a
-    design: its only pool is the simulation's."""
+    workers go with it, none goes on burning a core.  SIGTERM (a service manager, ``kill``): the
+    run stops at once, not after the picks under way and queued (about 3 s each here, 30 s on a
+    threaded screw), with exit code 130 and the folder as it was.  ``gafd-cad verify --fresh`` on a
+    copy of a design: its only pool is the simulation's."""
     import signal
     import subprocess
     import sys
@@ -331,8 +334,15 @@ def test_a_killed_run_leaves_no_worker(ball_run, tmp_path):
             time.sleep(0.1)
         assert kids, "the verification started no worker processes"
         time.sleep(1.0)  # the simulation workers at work
-        p.send_signal(signal.SIGKILL)
-        p.wait(timeout=30)
+        before = {f.name: f.stat().st_mtime_ns for f in out.rglob("*") if f.is_file()}
+        t_sig = time.monotonic()
+        p.send_signal(getattr(signal, sig))
+        p.wait(timeout=60)
+        if sig == "SIGTERM":
+            # before the workers were killed at once it took 8 to 11 s: the picks under way and queued
+            assert time.monotonic() - t_sig < 6.0, "the verification ran on after SIGTERM"
+            assert p.returncode == 130, p.returncode
+            assert {f.name: f.stat().st_mtime_ns for f in out.rglob("*") if f.is_file()} == before
         end = time.monotonic() + 10
         while time.monotonic() < end and any(_alive(k) for k in kids):
             time.sleep(0.1)

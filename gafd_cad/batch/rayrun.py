@@ -140,22 +140,31 @@ def run(ray, todo, s, done, finish) -> None:
         remote = ray.remote(_body).options(num_cpus=1, max_retries=1, retry_exceptions=False,
                                            memory=int((s.memory_mb or 2048) * 2**20))
         driver = ray.get_runtime_context().get_node_id()
-        refs = {}
-        for p in todo:
-            files = {0: (p.job.path.name, _read(p.job.path))}
-            g = p.task.argv[1] if len(p.task.argv) > 1 and Path(p.task.argv[1]).suffix.lower() in (".yaml", ".yml") \
-                else None
-            if g and Path(g).is_file():
-                files[1] = (Path(g).name, Path(g).read_bytes())
-            tries = s.out / ".gafd-batch" / "tries" / p.job.name
-            tries.unlink(missing_ok=True)
-            refs[remote.remote(p.task, driver, str(s.out.resolve()), ray.put(files))] = p
+        # as many tasks in flight as the cluster has cores, the next submitted as one finishes: the
+        # parts' bytes go into the object store as their tasks start, not the whole catalogue at once
+        window = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        queue, refs = list(todo), {}
+
+        def submit():
+            while queue and len(refs) < window:
+                p = queue.pop(0)
+                files = {0: (p.job.path.name, _read(p.job.path))}
+                g = p.task.argv[1] if len(p.task.argv) > 1 and Path(p.task.argv[1]).suffix.lower() in (".yaml", ".yml") \
+                    else None
+                if g and Path(g).is_file():
+                    files[1] = (Path(g).name, Path(g).read_bytes())
+                tries = s.out / ".gafd-batch" / "tries" / p.job.name
+                tries.unlink(missing_ok=True)
+                refs[remote.remote(p.task, driver, str(s.out.resolve()), ray.put(files))] = p
+
+        submit()
         try:
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
                     p = refs.pop(ref)
                     done(_record(ray, ref, p, s, finish))
+                submit()
         except KeyboardInterrupt:
             for ref in refs:
                 ray.cancel(ref, force=True)

@@ -75,8 +75,8 @@ def reason_of(code: int | None, stderr: str, killed_for_time: float | None, memo
     lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
     for ln in reversed(lines):
         for prefix in ("gafd-cad: error: ", "gafd-cad: internal error: "):
-            if ln.startswith(prefix):
-                return ln[len(prefix):]
+            if ln.startswith(prefix):  # the part's --timeout is the batch's --timeout-per-part
+                return ln[len(prefix):].replace("--timeout ", "--timeout-per-part ")
     if code is not None and code < 0:
         name = signal.Signals(-code).name if -code in signal.valid_signals() else str(-code)
         hint = (f" (the kernel's OOM killer sends SIGKILL; the limit was {memory_mb} MB)"
