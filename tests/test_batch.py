@@ -400,3 +400,19 @@ def test_inputs_folders_files_and_a_manifest_with_unique_folder_names(tmp_path):
     assert common == ["--points", "60", "--no-verify", "--trials=5"]
     with pytest.raises(UsageError, match="use --timeout-per-part"):
         split(["dir", "-o", "out", "--timeout", "5"])
+
+
+@pytest.mark.xdist_group("batch")
+def test_a_part_that_stops_at_its_time_limit_names_the_batch_option_and_has_a_picture(tmp_path):
+    """A part that stops itself at --timeout-per-part (the main command's own --timeout, exit 10):
+    its row names the batch's option, not the main command's, and the index gets a picture of the
+    part (it loaded); nothing of it is half-written."""
+    out = tmp_path / "out"
+    r = _batch(PARTS / "ping_pong_ball.step", "-o", out, "--timeout-per-part", "4", "--no-verify", timeout=300)
+    assert r.returncode == 0, r.stderr
+    row = _rows(out)["ping_pong_ball"]
+    assert row["status"] == "timeout" and row["exit_code"] == "10", row
+    assert "--timeout-per-part 4 s" in row["reason"] and "--timeout 4" not in row["reason"], row["reason"]
+    assert (out / "logs" / "ping_pong_ball.png").stat().st_size > 1000
+    assert not (out / "ping_pong_ball").exists()
+    assert 'src="logs/ping_pong_ball.png"' in (out / "index.html").read_text()

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 NO_DESIGN_CODES = (6, 7, 8, 11)  #: the run read the part and found no design for it
+#: a part whose run ended so gets a picture of the part alone for the index: it loads (a run that
+#: stopped itself at its --timeout read it too)
+PICTURE_CODES = (*NO_DESIGN_CODES, 10)
 GRACE_S = 15.0  #: after the child's own --timeout (which has a 5 s grace of its own)
 POLL_S = 0.25
 
@@ -144,7 +147,7 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
         finally:
             kill_session(proc.pid)  # workers a crash left behind
             _sweep(dest)
-    if not killed and proc.returncode in NO_DESIGN_CODES:  # the part loads: a picture of it for the index
+    if not killed and proc.returncode in PICTURE_CODES:  # the part loads: a picture of it for the index
         argv = list(task.argv)
         solid = argv[argv.index("--solid") + 1] if "--solid" in argv[:-1] else None
         thumbnail(argv[0], log.with_suffix(".png"), solid)
