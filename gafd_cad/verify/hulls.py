@@ -57,19 +57,24 @@ def hull(V: np.ndarray) -> np.ndarray:
         return V  # flat or tiny: MuJoCo refuses fewer than 4 vertices, the caller drops it
 
 
-def bulge_mm(pieces, body: MeshQuery, regions=None) -> float:
+def bulge_mm(pieces, body: MeshQuery, regions=None, samples: int = 0) -> float:
     """The farthest any piece's hull reaches outside the body (mm): hull facets' centres, edge
-    midpoints and vertices outside the body, at their distance to its surface; with
-    ``regions``, of the probes inside those boxes only."""
+    midpoints and vertices outside the body (and ``samples`` random points on every facet), at
+    their distance to its surface; with ``regions``, of the probes inside those boxes only."""
     worst = 0.0
+    rng = np.random.default_rng(0)
     for P in pieces:
         try:
             h = ConvexHull(P)
         except (QhullError, ValueError):
             continue
         tri = P[h.simplices]
-        probes = np.vstack([tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2,
-                            (tri[:, 2] + tri[:, 0]) / 2, P])
+        probes = [tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2,
+                  (tri[:, 2] + tri[:, 0]) / 2, P]
+        if samples:
+            w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(tri), samples))
+            probes.append(np.einsum("tkj,tjd->tkd", w, tri).reshape(-1, 3))
+        probes = np.vstack(probes)
         outside = ~body.contains(probes)
         if regions:
             outside &= np.any([np.all((probes >= lo) & (probes <= hi), axis=1) for lo, hi in regions], axis=0)
@@ -85,15 +90,4 @@ def dense_bulge_mm(solid, cells) -> float:
     from ..occ import mesh
 
     V, F = mesh.shape_mesh(solid, 0.01)
-    body = MeshQuery(V, F)
-    rng = np.random.default_rng(0)
-    dense = []
-    for P in cells:
-        try:
-            h = ConvexHull(P)
-        except (QhullError, ValueError):
-            continue
-        tri = P[h.simplices]
-        w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(tri), 40))
-        dense.append(np.vstack([P, np.einsum("tkj,tjd->tkd", w, tri).reshape(-1, 3)]))
-    return bulge_mm(dense, body) if dense else 0.0
+    return bulge_mm(cells, MeshQuery(V, F), samples=40)
