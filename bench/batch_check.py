@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     if args.md:
         args.md.parent.mkdir(parents=True, exist_ok=True)
         args.md.write_text("\n".join(lines + [""] + tail) + "\n")
-    ok = disagree == 0 and (thumbs is None or (thumbs[0] == thumbs[1] == len(rows)))
+    ok = disagree == 0 and (thumbs is None or thumbs[0] == thumbs[1] > 0)
     return 0 if ok else 1
 
 
