@@ -315,8 +315,8 @@ def _alive(pid: int) -> bool:
 def test_a_killed_run_leaves_no_worker(ball_run, tmp_path, sig):
     """kill -9 of a verification (the OOM killer, a CI timeout) while its process pool works: the
     workers go with it, none goes on burning a core.  SIGTERM (a service manager, ``kill``): the
-    run stops at once, not after the picks under way and queued (about 3 s each here, 30 s on a
-    threaded screw), with exit code 130 and the folder as it was.  ``gafd-cad verify --fresh`` on a
+    run stops within seconds (leaving the pool's map cancels the queued picks), with exit code 130
+    and the folder as it was.  ``gafd-cad verify --fresh`` on a
     copy of a design: its only pool is the simulation's."""
     import signal
     import subprocess
@@ -339,7 +339,6 @@ def test_a_killed_run_leaves_no_worker(ball_run, tmp_path, sig):
         p.send_signal(getattr(signal, sig))
         p.wait(timeout=60)
         if sig == "SIGTERM":
-            # before the workers were killed at once it took 8 to 11 s: the picks under way and queued
             assert time.monotonic() - t_sig < 6.0, "the verification ran on after SIGTERM"
             assert p.returncode == 130, p.returncode
             assert {f.name: f.stat().st_mtime_ns for f in out.rglob("*") if f.is_file()} == before

@@ -266,16 +266,12 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
 
         try:
             with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
-                try:
-                    for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
-                        got[i] = r
-                        store.put(*jobs[i], r)
-                        done += 1
-                        if progress:
-                            progress(done, len(jobs))
-                except BaseException:  # Ctrl-C, SIGTERM, a deadline: not after the picks still queued
-                    _stop(pool)
-                    raise
+                for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
+                    got[i] = r
+                    store.put(*jobs[i], r)
+                    done += 1
+                    if progress:
+                        progress(done, len(jobs))
         except BrokenProcessPool:
             store.save()  # the picks that finished are kept
             raise GeometryError(
@@ -283,17 +279,6 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
                 f"{_mujoco_version()} segfaults once a scene's contacts overflow its {settings.arena_mb} MB arena, as "
                 f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
     return got[:len(trials)], got[len(trials):], len(todo)
-
-
-def _stop(pool) -> None:
-    """Drop the queued picks and end the workers now: leaving the ``with``, the pool would wait
-    for the picks under way and the next queued ones (a minute and more on a machined part)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        # SIGKILL: SIGTERM would end the pick only (the workers inherit its handler); the pool
-        # has no public way to stop a pick under way (Python 3.14 adds one)
-        proc.kill()
 
 
 def _mujoco_version() -> str:
