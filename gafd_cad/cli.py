@@ -14,10 +14,11 @@ import logging
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from . import supervise
-from .cliargs import _setup_logging, build_parser, build_rebuild_parser, build_verify_parser
+from .cliargs import _setup_logging, build_parser, progress_line, build_rebuild_parser, build_verify_parser
 from .errors import ExitCode, GafdError, UsageError
 from .kinds import GraspChoice, Kernel, Method, TorsionModel
 from .options import (
@@ -78,12 +79,33 @@ def options_from(args: argparse.Namespace) -> Options:
 
 
 class _Bars:
-    """Progress bars on stderr (tqdm), one per long stage; none when not asked for."""
+    """Progress bars on stderr (tqdm), one per long stage; none when not asked for.  With
+    ``--progress-file`` every update is also a JSON line there (``label``, ``done``, ``total``)."""
 
-    def __init__(self, show: bool):
+    def __init__(self, show: bool, progress_file: Path | None = None):
         self.show = show
+        self.file = progress_file
 
     def __call__(self, label: str):
+        tty = self._tty(label)
+        if self.file is None:
+            return tty
+        last = [-1.0]
+
+        def update(done: int, total: int) -> None:
+            now = time.monotonic()
+            if done >= total or now - last[0] >= 0.25:  # at most four lines a second a bar
+                last[0] = now
+                try:
+                    progress_line(self.file, label=label, done=int(done), total=max(int(total), 1))
+                except OSError:
+                    pass
+            if tty:
+                tty(done, total)
+
+        return update
+
+    def _tty(self, label: str):
         if not self.show:
             return None
         from tqdm import tqdm
@@ -173,7 +195,13 @@ def _batch(argv: list[str]) -> int:
     return batch_main(argv)
 
 
-COMMANDS = {"rebuild": _rebuild, "verify": _verify, "batch": _batch}
+def _serve(argv: list[str]) -> int:
+    from .serve.cli import main as serve_main
+
+    return serve_main(argv)
+
+
+COMMANDS = {"rebuild": _rebuild, "verify": _verify, "batch": _batch, "serve": _serve}
 
 
 def _main(argv: list[str]) -> int:
@@ -189,14 +217,14 @@ def _main(argv: list[str]) -> int:
         return 0
     if args.part is None:
         raise UsageError("the following arguments are required: part; see gafd-cad --help")
-    _setup_logging(args.verbose, args.quiet or args.json)
+    _setup_logging(args.verbose, args.quiet or args.json, args.progress_file)
     opts = options_from(args)
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     from . import pipeline, search
 
     def work() -> int:
         with supervise.Deadline(args.timeout, watchdog=not supervised):
-            result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show))
+            result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show, args.progress_file))
         _warn(result.report.get("warnings", []))
         if args.json:
             print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))

@@ -258,17 +258,44 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--no-html", action="store_true", help="do not render report.html (saves a few seconds)")
     o.add_argument("--timeout", type=_positive_float, metavar="SECONDS",
                    help="stop cleanly after this many seconds (exit code 10, nothing written)")
+    o.add_argument("--progress-file", type=Path, metavar="FILE",
+                   help="append the stages and the progress bars to FILE as JSON lines (what gafd-cad serve shows)")
     o.add_argument("-q", "--quiet", action="store_true", help="print errors only")
     o.add_argument("-v", "--verbose", action="store_true", help="log every step (and tracebacks of internal errors)")
     p.add_argument("--version", action="version", version=f"gafd-cad {__version__}")
     return p
 
 
-def _setup_logging(verbose: bool, quiet: bool) -> None:
+def _setup_logging(verbose: bool, quiet: bool, progress_file: Path | None = None) -> None:
     level = logging.INFO if verbose else (logging.ERROR if quiet else logging.WARNING)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("gafd-cad: %(message)s"))
+    handler.setLevel(level)
     root = logging.getLogger("gafd_cad")
     root.handlers[:] = [handler]
+    if progress_file is not None:  # the stages (the INFO lines) as JSON lines, whatever stderr shows
+        root.handlers.append(_StageHandler(progress_file))
+        level = min(level, logging.INFO)
     root.setLevel(level)
     root.propagate = False
+
+
+def progress_line(progress_file: Path, **record) -> None:
+    """One JSON line appended to ``--progress-file``: ``{"t": unix time, ...record}``."""
+    import json
+    import time
+
+    with open(progress_file, "a") as f:
+        f.write(json.dumps({"t": round(time.time(), 3), **record}) + "\n")
+
+
+class _StageHandler(logging.Handler):
+    def __init__(self, path: Path):
+        super().__init__(logging.INFO)
+        self.path = path
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            progress_line(self.path, stage=record.getMessage())
+        except OSError:
+            pass

@@ -27,6 +27,7 @@ class ExitCode(enum.IntEnum):
     TIMEOUT = 10  #: --timeout elapsed
     NOT_VERIFIED = 11  #: --require-verified and no clash-free design passed the verification
     CLUSTER = 12  #: batch --ray: Ray is not installed, or the local instance or the cluster could not be reached
+    SERVE = 13  #: serve: the address cannot be listened on, or the data folder cannot be used
 
 
 class GafdError(Exception):
@@ -92,3 +93,7 @@ class TimeoutExpired(GafdError):
 
 class OccError(GeometryError):
     """An OpenCascade operation failed (names the operation and its input)."""
+
+
+class ServeError(GafdError):
+    exit_code = ExitCode.SERVE

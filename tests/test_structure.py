@@ -18,8 +18,9 @@ STAGES = ["arrange", "grasp", "design", "verify", "output"]
 #: top-level modules every stage may use
 BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "png", "__init__"}
 #: the orchestration on top, which may import everything
-# search: design runs over directions, grippers; batch: a catalogue of parts, one process each
-TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__", "batch"}
+# search: design runs over directions, grippers; batch: a catalogue of parts, one process each;
+# serve: the web page, its jobs run as batch parts
+TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__", "batch", "serve"}
 MAX_LINES = 400
 
 

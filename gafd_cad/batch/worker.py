@@ -43,7 +43,7 @@ class Task:
 @dataclass
 class Outcome:
     code: int | None  #: the exit code (negative: killed by that signal); None: never ran
-    killed_for: str  #: "", "time", "memory" or "interrupt": the watcher stopped it
+    killed_for: str  #: "", "time", "memory", "interrupt" or "cancelled": the watcher stopped it
     seconds: float
     peak_mb: float
     worker: str
@@ -101,9 +101,11 @@ class Running:
     stopping = threading.Event()
 
 
-def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
+def run(task: Task, dest: Path, log: Path, slot: str = "", cancel: threading.Event | None = None,
+        cwd: Path | None = None) -> Outcome:
     """Run ``task`` into the folder ``dest`` (written by the main command, atomically), its
-    stdout and stderr into ``log``."""
+    stdout and stderr into ``log``; ``cancel`` set stops it like an interrupt (``killed_for``
+    "cancelled"); ``cwd`` is the run's working folder."""
     cmd = [sys.executable, "-m", "gafd_cad.batch.child", *task.argv, "-o", str(dest), "--force"]
     if task.timeout_s:
         cmd += ["--timeout", f"{task.timeout_s:g}"]
@@ -119,7 +121,7 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
         if Running.stopping.is_set():
             return Outcome(None, "interrupt", 0.0, 0.0, worker, "")
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=lf, stderr=subprocess.STDOUT, env=env,
-                                start_new_session=True)
+                                start_new_session=True, cwd=cwd)
         try:
             while proc.poll() is None:
                 pids = session_pids(proc.pid)
@@ -129,8 +131,8 @@ def run(task: Task, dest: Path, log: Path, slot: str = "") -> Outcome:
                     killed = "memory"
                 elif deadline and time.monotonic() > deadline:
                     killed = "time"
-                elif Running.stopping.is_set():
-                    killed = "interrupt"
+                elif Running.stopping.is_set() or (cancel is not None and cancel.is_set()):
+                    killed = "interrupt" if Running.stopping.is_set() else "cancelled"
                     kill_session(proc.pid, signal.SIGTERM)  # the run removes its temporary folder
                     try:
                         proc.wait(timeout=10)

@@ -1,5 +1,5 @@
 """What the verification stage hands a user: ``verification.json``, ``sim/`` (the MuJoCo model
-with its meshes, the pick's numbers, the rendered frame), the report.html section (the trials
+with its meshes, the pick's numbers, the rendered frame, the trials plotted), the report.html section (the trials
 plotted by pose error and outcome, the margins chart, the frame) and the terminal lines."""
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ def write(folder: Path, v, spec, force_n: float) -> None:
                                                "settings": v.summary["settings"]}, indent=2) + "\n")
     if v.frame_png:
         (sim / "frame.png").write_bytes(v.frame_png)
+    pe = v.summary["pose_error"]
+    (sim / "trials.svg").write_text(_svg_trials(v.trials, pe["mm"], pe["deg"]) + "\n")
 
 
 def write_report_section(path: Path, report: dict, v, warnings=()) -> None:
