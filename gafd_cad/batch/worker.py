@@ -102,16 +102,16 @@ class Running:
 
 
 def run(task: Task, dest: Path, log: Path, slot: str = "", cancel: threading.Event | None = None,
-        cwd: Path | None = None) -> Outcome:
+        cwd: Path | None = None, env: dict[str, str] | None = None) -> Outcome:
     """Run ``task`` into the folder ``dest`` (written by the main command, atomically), its
     stdout and stderr into ``log``; ``cancel`` set stops it like an interrupt (``killed_for``
-    "cancelled"); ``cwd`` is the run's working folder."""
+    "cancelled"); ``cwd`` is the run's working folder, ``env`` variables added to its environment."""
     cmd = [sys.executable, "-m", "gafd_cad.batch.child", *task.argv, "-o", str(dest), "--force"]
     if task.timeout_s:
         cmd += ["--timeout", f"{task.timeout_s:g}"]
     n = str(max(1, task.threads))
     env = dict(os.environ, OMP_NUM_THREADS=n, OPENBLAS_NUM_THREADS=n, MKL_NUM_THREADS=n, NUMEXPR_NUM_THREADS=n,
-               PYTHONUNBUFFERED="1", GAFD_BATCH_PARENT=str(os.getpid()))
+               PYTHONUNBUFFERED="1", GAFD_BATCH_PARENT=str(os.getpid()), **(env or {}))
     worker = f"{socket.gethostname()}:{slot or os.getpid()}"
     log.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()

@@ -172,7 +172,10 @@ def create_app(cfg: Settings) -> Starlette:
     def job_state(job: Job) -> dict:
         d = job.to_dict()
         d["position"] = jobs.position(job.id) if job.state == "queued" else None
-        d["progress"] = _progress(store.folder(job.id) / "progress.jsonl")
+        folder = store.folder(job.id)
+        d["progress"] = _progress(folder / "progress.jsonl", {str(folder / "part.step"): job.part_name,
+                                                              str(folder / "gripper.yaml"): "the gripper file",
+                                                              str(folder): "the job"}, job.started)
         if job.state == "done":
             d["files"] = _files(store.folder(job.id))
         elif (store.folder(job.id) / "run.png").is_file():
@@ -279,9 +282,10 @@ def _check(folder: Path, gripper: Path | None, cfg: Settings) -> dict:
                                         "export it again as STEP AP214 or AP242"}
 
 
-def _progress(path: Path) -> dict:
-    """The last stage line and the last bar of a job's progress file."""
-    out: dict = {"stage": "", "label": "", "done": 0, "total": 0}
+def _progress(path: Path, replace: dict[str, str], started: float | None) -> dict:
+    """The stages so far (each with its second from the start; the server's paths replaced by
+    what the user knows) and the last bar of a job's progress file."""
+    out: dict = {"stage": "", "stages": [], "label": "", "done": 0, "total": 0}
     try:
         lines = path.read_text().splitlines()[-400:]
     except OSError:
@@ -292,7 +296,11 @@ def _progress(path: Path) -> dict:
         except ValueError:
             continue
         if "stage" in rec:
-            out["stage"] = rec["stage"]
+            text = rec["stage"]
+            for a, b in replace.items():
+                text = text.replace(a, b)
+            out["stage"] = text
+            out["stages"].append([round(rec["t"] - started, 1) if started else None, text])
         elif "label" in rec:
             out.update(label=rec["label"], done=rec["done"], total=rec["total"])
     return out

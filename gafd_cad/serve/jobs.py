@@ -3,8 +3,9 @@ own through the batch machinery (:func:`gafd_cad.batch.worker.run`: its own sess
 a memory limit, the whole session killed when it is cancelled or overruns), then the web view
 (``view.glb``) and the download zip in processes and threads of their own.
 
-A job's process sees only its own folder: its working folder is the job's folder, its input
-files are the job's own copies, and its output goes to the job's ``out/``.
+A job's process is given only its own folder: its working folder is the job's folder, its input
+files are the job's own copies, its cache (collision geometry, simulated picks) is the job's
+``cache/`` and its output goes to the job's ``out/``.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import json
 import logging
 import os
 import queue
+import shutil
 import subprocess
 import sys
 import threading
@@ -161,9 +163,13 @@ class Queue:
         folder = self.store.folder(job.id)
         for stale in ("progress.jsonl", "view.glb", "fingers.zip"):
             (folder / stale).unlink(missing_ok=True)
+        shutil.rmtree(folder / "cache", ignore_errors=True)
         task = worker.Task(job.id, tuple(job_argv(job, folder, self.limits)), timeout_s=self.limits.timeout_s,
                            memory_mb=self.limits.memory_mb, threads=1)
-        out = worker.run(task, folder / "out", folder / "run.log", slot=f"serve-{slot}", cancel=cancel, cwd=folder)
+        # the job's own cache (its collision geometry and picks): nothing shared with another job
+        out = worker.run(task, folder / "out", folder / "run.log", slot=f"serve-{slot}", cancel=cancel, cwd=folder,
+                         env={"XDG_CACHE_HOME": str(folder / "cache")})
+        shutil.rmtree(folder / "cache", ignore_errors=True)  # the result holds what a user needs of it
         now = time.time()
         if out.killed_for == "cancelled" and self.stopping.is_set():
             self.store.update(job.id, state="queued", started=None)  # the server stopped: it runs again

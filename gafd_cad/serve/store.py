@@ -3,7 +3,8 @@ the history survive a restart of the server.
 
 A job's files live in ``DATA/jobs/<id>/`` (the id is generated, never a user's file name):
 ``part.step`` (the upload), ``gripper.yaml`` (an uploaded gripper, if any), ``out/`` (the design
-run's output folder), ``run.log``, ``progress.jsonl``, ``view.glb`` and ``fingers.zip``.
+run's output folder), ``cache/`` (while it runs), ``run.log``, ``progress.jsonl``, ``view.glb``
+and ``fingers.zip``.
 """
 
 from __future__ import annotations

@@ -31,6 +31,13 @@ function update(job) {
   $("bar-box").hidden = !(running && p.total);
   if (p.total) { $("bar").max = p.total; $("bar").value = p.done; $("bar-label").textContent = `${p.label}: ${p.done}/${p.total}`; }
   $("cancel").hidden = !running;
+  const ol = $("stages");
+  ol.textContent = "";
+  for (const [t, text] of p.stages || []) {
+    const li = document.createElement("li");
+    li.textContent = (t !== null ? `${Math.round(t)} s: ` : "") + text;
+    ol.appendChild(li);
+  }
   $("message").textContent = job.message || "";
   if (job.files && job.files.includes("run.png") && job.state !== "done") {
     $("part-picture").src = files("run.png"); $("part-picture").hidden = false;
