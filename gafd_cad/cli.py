@@ -87,6 +87,7 @@ class _Bars:
         self.file = progress_file
 
     def __call__(self, label: str):
+        supervise.note_stage(label)  # a --timeout's line names the stage it stopped in
         tty = self._tty(label)
         if self.file is None:
             return tty

@@ -146,11 +146,13 @@ other commands:
   gafd-cad rebuild params.yaml -o OUT   rebuild the fingers from an edited params.yaml
   gafd-cad verify OUT                   verify a finished design in simulation again (see gafd-cad verify -h)
   gafd-cad batch DIR... -o OUT --jobs 2  a catalogue of parts, one process each (see gafd-cad batch -h)
+  gafd-cad serve                        the design flow as a web page on http://127.0.0.1:8000/ (gafd-cad serve -h)
 
 exit codes: 0 ok, 1 internal error (a bug), 2 bad command line, 3 part file unreadable,
 4 part not a usable solid, 5 gripper/materials file problem, 6 no force-closure grasp,
 7 no clash-free design, 8 gripper cannot hold the part, 9 output folder problem, 10 timeout,
-11 no design passed the verification (--require-verified), 12 (batch --ray) Ray not installed or not reachable.
+11 no design passed the verification (--require-verified), 12 (batch --ray) Ray not installed or not reachable,
+13 (serve) the address cannot be listened on or the data folder cannot be used.
 See README.md for the outputs."""
 
 
@@ -272,11 +274,8 @@ def _setup_logging(verbose: bool, quiet: bool, progress_file: Path | None = None
     handler.setFormatter(logging.Formatter("gafd-cad: %(message)s"))
     handler.setLevel(level)
     root = logging.getLogger("gafd_cad")
-    root.handlers[:] = [handler]
-    if progress_file is not None:  # the stages (the INFO lines) as JSON lines, whatever stderr shows
-        root.handlers.append(_StageHandler(progress_file))
-        level = min(level, logging.INFO)
-    root.setLevel(level)
+    root.handlers[:] = [handler, _StageHandler(progress_file)]  # the stages, whatever stderr shows
+    root.setLevel(min(level, logging.INFO))
     root.propagate = False
 
 
@@ -289,13 +288,28 @@ def progress_line(progress_file: Path, **record) -> None:
         f.write(json.dumps({"t": round(time.time(), 3), **record}) + "\n")
 
 
+#: the pipeline's INFO lines that open a stage (a --timeout's line names the last one)
+STAGE_LINES = ("data arrangement", "verification", "writing the results")
+
+
 class _StageHandler(logging.Handler):
-    def __init__(self, path: Path):
+    """The pipeline's INFO lines: the stage for a --timeout's message, and with --progress-file a
+    JSON line each."""
+
+    def __init__(self, path: Path | None):
         super().__init__(logging.INFO)
         self.path = path
 
     def emit(self, record: logging.LogRecord) -> None:
-        try:
-            progress_line(self.path, stage=record.getMessage())
-        except OSError:
-            pass
+        if record.levelno != logging.INFO or not record.name.startswith("gafd_cad"):
+            return
+        text = record.getMessage()
+        if text.startswith(STAGE_LINES):
+            from .supervise import note_stage
+
+            note_stage(text.split(":", 1)[0] if text.startswith("data arrangement") else text)
+        if self.path is not None:
+            try:
+                progress_line(self.path, stage=text)
+            except OSError:
+                pass

@@ -36,6 +36,7 @@ def reset() -> None:
     global _reported
     _reported = False
     Deadline.fired = ""
+    Deadline.stage = ""
 
 
 def report_once() -> bool:
@@ -47,20 +48,48 @@ def report_once() -> bool:
         return first
 
 
-def timeout_message(seconds: float) -> str:
-    return f"stopped after --timeout {seconds:g} s; nothing was written: allow more time or fewer --points"
+#: the stage a run is in (its progress bar's or its log's name for it) -> what makes it shorter
+_HINTS = (("data arrangement", "a simpler part"), ("grasp", "fewer --points"), ("design", "fewer --max-attempts"),
+          ("verif", "fewer --trials (or --no-verify, then gafd-cad verify OUT)"),
+          ("collision geometry", "fewer --trials (or --no-verify, then gafd-cad verify OUT)"))
+
+
+def timeout_message(seconds: float, stage: str = "") -> str:
+    """The one line of a run stopped at its deadline, naming the stage it was in."""
+    hint = next((h for key, h in _HINTS if stage.startswith(key)), "fewer --points")
+    where = f", in {stage}" if stage else ""
+    return f"stopped after --timeout {seconds:g} s{where}; nothing was written: allow more time or {hint}"
+
+
+def note_stage(text: str) -> None:
+    """The run enters a stage (a progress bar starts, or the pipeline logs one): a deadline's
+    message names it, and a supervised child tells its supervisor on the announce pipe."""
+    text = " ".join(text.split())[:120]
+    Deadline.stage = text
+    if outdir.ANNOUNCE_FD is not None:
+        try:
+            os.write(outdir.ANNOUNCE_FD, STAGE_PREFIX + text.encode(errors="replace") + b"\n")
+        except OSError:
+            pass
+
+
+STAGE_PREFIX = b"\0stage "  #: on the announce pipe, a stage line (the others are temporary folders)
 
 
 class Deadline:
     """``with Deadline(seconds):`` the work, in the process doing it."""
 
     fired: str = ""  # the message, once the deadline has passed
+    stage: str = ""  # the stage the run is in (:func:`note_stage`)
 
     def __init__(self, seconds: float | None, watchdog: bool = True):
         self.seconds = seconds
         self.watchdog = watchdog
-        self.message = timeout_message(seconds) if seconds else ""
         self.critical_depth = 0
+
+    @property
+    def message(self) -> str:
+        return timeout_message(self.seconds, Deadline.stage) if self.seconds else ""
 
     @contextlib.contextmanager
     def critical(self):
@@ -74,13 +103,25 @@ class Deadline:
     def _fire(self, signum, frame):
         Deadline.fired = self.message
         if self.critical_depth == 0:
-            raise TimeoutExpired(self.message)
+            if _in_import(frame):  # an import half-done would fail later in another way: once it is done
+                signal.setitimer(signal.ITIMER_REAL, RETRY_S)
+                return
+            raise TimeoutExpired(Deadline.fired)
+
+    def _unraisable(self, u) -> None:
+        """The alarm raised inside a callback Python ignores exceptions of (a weakref's, a
+        ``__del__``): silently, and again a moment later, outside it."""
+        if isinstance(u.exc_value, TimeoutExpired):
+            signal.setitimer(signal.ITIMER_REAL, RETRY_S)
+            return
+        self.old_unraisable(u)
 
     def __enter__(self):
         if self.seconds:
             self.alarm = hasattr(signal, "setitimer")  # not on Windows: the watchdog alone
             if self.alarm:
                 self.old = signal.signal(signal.SIGALRM, self._fire)
+                self.old_unraisable, sys.unraisablehook = sys.unraisablehook, self._unraisable
                 signal.setitimer(signal.ITIMER_REAL, self.seconds)
             self.done = threading.Event()
             if self.watchdog or not self.alarm:
@@ -104,7 +145,20 @@ class Deadline:
             if self.alarm:
                 signal.setitimer(signal.ITIMER_REAL, 0)
                 signal.signal(signal.SIGALRM, self.old)
+                sys.unraisablehook = self.old_unraisable
         return False
+
+
+RETRY_S = 0.05  #: the alarm again after an import or an ignored callback it fell into
+
+
+def _in_import(frame, depth: int = 60) -> bool:
+    """The alarm came while Python's import machinery runs (its frames are ``<frozen importlib...>``)."""
+    while frame is not None and depth > 0:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame, depth = frame.f_back, depth - 1
+    return False
 
 
 def can_supervise() -> bool:
@@ -193,9 +247,12 @@ def supervise(seconds: float, work, guard) -> int:
         except (ProcessLookupError, PermissionError):
             pass
         for line in bytes(announced).splitlines():
-            shutil.rmtree(os.fsdecode(line), ignore_errors=True)
+            if not line.startswith(STAGE_PREFIX):
+                shutil.rmtree(os.fsdecode(line), ignore_errors=True)
     if why == "timeout":
-        print(f"gafd-cad: error: {timeout_message(seconds)}", file=sys.stderr, flush=True)
+        stages = [ln[len(STAGE_PREFIX):] for ln in bytes(announced).splitlines() if ln.startswith(STAGE_PREFIX)]
+        stage = stages[-1].decode(errors="replace") if stages else ""
+        print(f"gafd-cad: error: {timeout_message(seconds, stage)}", file=sys.stderr, flush=True)
         return int(ExitCode.TIMEOUT)
     if why == "interrupted":
         print("gafd-cad: interrupted; nothing was written", file=sys.stderr, flush=True)

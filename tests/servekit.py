@@ -66,10 +66,14 @@ class Server:
         status, _, body = self.request("GET", path, headers=self.auth, **kw)
         return status, json.loads(body)
 
-    def upload(self, part: Path | bytes, filename: str = "part.step", **fields) -> tuple[int, dict]:
+    def upload(self, part: Path | bytes, filename: str = "part.step", gripper_yaml: bytes | None = None,
+               **fields) -> tuple[int, dict]:
         boundary = uuid.uuid4().hex
         data = part if isinstance(part, bytes) else Path(part).read_bytes()
         chunks = []
+        if gripper_yaml is not None:
+            chunks.append(f'--{boundary}\r\nContent-Disposition: form-data; name="gripper_file"; filename="g.yaml"\r\n'
+                          f'Content-Type: application/x-yaml\r\n\r\n'.encode() + gripper_yaml + b"\r\n")
         for k, v in fields.items():
             chunks.append(f'--{boundary}\r\nContent-Disposition: form-data; name="{k}"\r\n\r\n{v}\r\n'.encode())
         chunks.append(f'--{boundary}\r\nContent-Disposition: form-data; name="part"; filename="{filename}"\r\n'

@@ -123,7 +123,9 @@ def test_tens_of_thousands_of_faces_are_refused_early(tmp_path):
 def test_timeout_ends_cleanly(tmp_path):
     out = tmp_path / "o"
     r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--points", "3000", "--timeout", "1")
-    one_line_error(r, 10, r"stopped after --timeout 1 s; nothing was written", out)
+    line = one_line_error(r, 10, r"stopped after --timeout 1 s, in (data arrangement|grasp sets); nothing was written: "
+                                 r"allow more time or (a simpler part|fewer --points)$", out)
+    assert ("grasp sets" in line) == line.endswith("fewer --points"), line  # the hint fits the stage
     assert not list(tmp_path.glob(".o.partial-*"))
 
 
@@ -140,7 +142,8 @@ def test_timeout_stops_a_long_opencascade_call(tmp_path):
     r = run_cli(CAMERA_MOUNT, "-o", out, "--method", "envelope", "--no-html", "--no-verify", "--max-attempts", "8",
                 "--timeout", "30", timeout=600)
     elapsed = time.monotonic() - t0
-    one_line_error(r, 10, r"stopped after --timeout 30 s; nothing was written", out)
+    one_line_error(r, 10, r"stopped after --timeout 30 s, in design attempts; nothing was written: allow more time "
+                          r"or fewer --max-attempts$", out)
     assert elapsed < 30 + 5 + 30, elapsed  # the deadline, the grace, start-up and a noisy machine
     assert not list(tmp_path.glob(".o.partial-*"))
 
@@ -206,3 +209,12 @@ def test_same_inputs_and_seed_give_identical_files(tmp_path):
     assert run_cli(PARTS / "emergency_lamp_cap.step", "--grasp", "internal", "-o", c, "--seed", "8", "--grasp-only",
                    "--no-html").returncode == 0
     assert (c / "samples.csv").read_bytes() != (a / "samples.csv").read_bytes()
+
+
+def test_a_timeout_in_the_verification_names_it_and_its_options(tmp_path):
+    """The deadline passes while the fingers are picked in simulation: the line says so, and what
+    to shorten (the supervisor learns the stage from its child on the announce pipe)."""
+    out = tmp_path / "o"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--trials", "200", "--timeout", "75", timeout=300)
+    one_line_error(r, 10, r"stopped after --timeout 75 s, in (verify|collision geometry) GS-\d+; nothing was written: "
+                          r"allow more time or fewer --trials \(or --no-verify, then gafd-cad verify OUT\)$", out)

@@ -81,6 +81,10 @@ def test_the_ranking_is_reported_both_ways(ball_run):
     assert [t["robust_rank"] for t in top] == list(range(1, len(top) + 1))
     scores = [t["score"] for t in top]
     assert scores == sorted(scores, reverse=True)
+    by_eps = sorted(top, key=lambda t: t["epsilon_rank"])  # each set's nominal epsilon, in its epsilon order
+    assert [t["epsilon"] for t in by_eps] == sorted((t["epsilon"] for t in top), reverse=True)
+    nominal = {g["id"]: g["epsilon"] for g in rep["grasps"]}
+    assert all(t["epsilon"] == pytest.approx(nominal[t["id"]]) for t in top if t["id"] in nominal)
     for t in top:
         assert t["score"] == pytest.approx(t["epsilon_p10"] * t["torque_share"])
         assert 0.0 <= t["p_fc"] <= 1.0 and 0.0 < t["torque_share"] <= 1.0

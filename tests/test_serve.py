@@ -16,7 +16,7 @@ import time
 import zipfile
 
 import pytest
-from conftest import PARTS
+from conftest import PARTS, ROOT
 from servekit import Server, free_port, job_processes
 
 from gafd_cad.batch.worker import session_pids
@@ -40,6 +40,13 @@ def test_bad_uploads_get_one_line_and_leave_nothing(tmp_path):
         assert status == 413 and "larger than this server's limit of 0.1 MB" in body["error"], body
         status, body = srv.upload(PARTS / "flange_hub.step", "hub.step")  # 34 kB, 12 faces
         assert status == 422 and "the part has 12 faces, more than the 5 this server accepts" in body["error"], body
+        # an uploaded gripper file is read safely and checked like the command line's
+        evil = b"name: !!python/object/apply:os.system ['touch pwned']\n"
+        status, body = srv.upload(BALL, "ball.step", gripper="upload", gripper_yaml=evil)
+        assert status == 422 and "unsafe or unknown YAML tag" in body["error"] and "the gripper file" in body["error"]
+        assert str(srv.data) not in body["error"] and not list(srv.data.rglob("pwned")), body
+        status, body = srv.upload(BALL, "ball.step", gripper="upload")
+        assert status == 400 and "choose the gripper's YAML file" in body["error"]
         ok, _ = srv.json("/api/jobs")
         assert ok == 200 and srv.json("/api/jobs")[1]["jobs"] == []
         assert list((srv.data / "jobs").iterdir()) == [], "a refused upload left files"
@@ -66,7 +73,8 @@ def test_a_job_runs_downloads_survives_a_restart_and_paths_never_escape(tmp_path
     data = tmp_path / "data"
     srv = Server(data)
     try:
-        status, body = srv.upload(BALL, "../../../etc/passwd.step", trials="2")
+        template = (ROOT / "templates" / "grippers" / "robotiq_2f85.yaml").read_bytes()  # as a user's own file
+        status, body = srv.upload(BALL, "../../../etc/passwd.step", gripper="upload", gripper_yaml=template, trials="2")
         assert status == 201, body
         job_id = body["id"]
         assert not (tmp_path / "etc").exists() and (data / "jobs" / job_id / "part.step").is_file()
@@ -74,6 +82,7 @@ def test_a_job_runs_downloads_survives_a_restart_and_paths_never_escape(tmp_path
         assert job["state"] == "done", job
         assert job["part_name"] == "passwd.step"
         s = job["summary"]
+        assert s["gripper"] == "Robotiq 2F-85" and (data / "jobs" / job_id / "gripper.yaml").read_bytes() == template
         assert s["clash"] == "clear" and s["payload_ok"] and s["verdict"] in ("pass", "fail", "inconclusive")
         assert s["trials"] == 2 and len(s["fingers"]) == 2
         assert {"finger_1.step", "finger_2.step", "finger_1.stl", "assembly.step", "report.html", "view.glb",

@@ -34,6 +34,7 @@ class RobustRanking:
     def to_dict(self, shown: int = 20) -> dict:
         eps_rank = {g: i + 1 for i, g in enumerate(self.epsilon_order)}
         rob_rank = {g: i + 1 for i, g in enumerate(self.robust_order)}
+        eps = {c.id: float(c.epsilon) for c in self.offered}
         some = next((r for r in self.figures.values() if r is not None), None)
         return {"rank": self.rank, "sets": len(self.figures), "samples": some.samples if some else robust.SAMPLES,
                 "pose_error_mm": some.pose_error[0] if some else None,
@@ -41,7 +42,7 @@ class RobustRanking:
                 "friction_sigma": some.friction_sigma if some else None, "ray_caster": self.engine,
                 "score": "epsilon_p10 x torque_share; ties: p_fc x torque_share, then epsilon",
                 "torque_share": "slip-only over torque-aware grip force for the weight and the verification's shake",
-                "top": [{"id": g, "robust_rank": rob_rank[g], "epsilon_rank": eps_rank[g],
+                "top": [{"id": g, "robust_rank": rob_rank[g], "epsilon_rank": eps_rank[g], "epsilon": eps.get(g),
                          **(self.figures[g].to_dict() if self.figures[g] is not None else {})}
                         for g in self.robust_order[:shown]]}
 

@@ -146,13 +146,13 @@ def create_app(cfg: Settings) -> Starlette:
                     gripper_file = folder / "gripper.yaml"
                     await _save(g, gripper_file, 1.0)
                 name = display_name(part.filename)
-            result = await asyncio.to_thread(_check, folder, gripper_file, cfg)
+            result = await asyncio.to_thread(_check, folder, gripper_file, cfg, s["solid"])
             if not result.get("ok"):
                 msg = result.get("message", "the part could not be read")
                 for a, b in ((str(folder / "part.step"), name), (str(folder / "gripper.yaml"), "the gripper file"),
                              ("part.step", name), ("gripper.yaml", "the gripper file")):
                     msg = msg.replace(a, b)
-                raise BadUpload(msg)
+                raise BadUpload(msg.replace("with --solid N", "in the solid field").replace("--solid ", "solid "))
         except BadUpload as e:
             shutil.rmtree(folder, ignore_errors=True)
             return JSONResponse({"error": str(e)}, status_code=e.status)
@@ -262,9 +262,11 @@ async def _save(upload, path: Path, limit_mb: float) -> None:
             f.write(chunk)
 
 
-def _check(folder: Path, gripper: Path | None, cfg: Settings) -> dict:
+def _check(folder: Path, gripper: Path | None, cfg: Settings, solid: int = 0) -> dict:
     """The upload checked in a process of its own (a file that hangs or crashes the reader)."""
     cmd = [sys.executable, "-m", "gafd_cad.serve.check", str(folder / "part.step")]
+    if solid:
+        cmd += ["--solid", str(solid)]
     if gripper is not None:
         cmd += ["--gripper", str(gripper)]
     if cfg.max_faces:

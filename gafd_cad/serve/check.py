@@ -1,5 +1,5 @@
 """An upload checked before its job is queued, with the command line's own one-line messages:
-``python -m gafd_cad.serve.check PART.step [--gripper FILE] [--max-faces N]`` prints one JSON
+``python -m gafd_cad.serve.check PART.step [--gripper FILE] [--max-faces N] [--solid N]`` prints one JSON
 line, ``{"ok": true, "faces": .., "volume_mm3": .., "size_mm": [..]}`` or ``{"ok": false,
 "code": exit code, "message": the line}`` (run by the server in a process of its own, with a
 timeout, so a file that hangs or crashes OpenCascade never reaches the server's process)."""
@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 
-def check(part: Path, gripper: Path | None = None, max_faces: int | None = None) -> dict:
+def check(part: Path, gripper: Path | None = None, max_faces: int | None = None, solid: int | None = None) -> dict:
     from ..errors import GafdError, GeometryError
 
     try:
@@ -22,7 +22,7 @@ def check(part: Path, gripper: Path | None = None, max_faces: int | None = None)
             load_gripper(gripper)
         from ..arrange.load import load_part
 
-        p = load_part(part)
+        p = load_part(part, solid)
         faces = len(p.faces)
         if max_faces is not None and faces > max_faces:
             raise GeometryError(f"the part has {faces} faces, more than the {max_faces} this server accepts "
@@ -38,8 +38,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("part", type=Path)
     ap.add_argument("--gripper", type=Path)
     ap.add_argument("--max-faces", type=int)
+    ap.add_argument("--solid", type=int)
     a = ap.parse_args(argv)
-    print(json.dumps(check(a.part, a.gripper, a.max_faces)), flush=True)
+    print(json.dumps(check(a.part, a.gripper, a.max_faces, a.solid)), flush=True)
     return 0
 
 

@@ -18,7 +18,9 @@ from ..errors import ServeError
 
 def build_serve_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gafd-cad serve", description="The design flow as a web page on this machine: upload a "
-                "part, choose the gripper, watch the design, turn it in 3D, download the fingers.")
+                "part, choose the gripper, watch the design, turn it in 3D, download the fingers.",
+                epilog="exit codes: 0 stopped (Ctrl-C or SIGTERM), 2 bad command line, 13 the address cannot be "
+                       "listened on or the data folder cannot be used.")
     p.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1: this machine "
                                                        "only; anything else needs --token)")
     p.add_argument("--port", type=int, default=8000, help="the port (default 8000)")

@@ -86,7 +86,7 @@ async function ranking(job) {
   row(t, ["grasp set", "epsilon", "epsilon rank", "robust rank", "P(force closure)", "epsilon p10", "designed"], true);
   const rows = top.length ? top : (report.grasps || []).map((g) => ({ id: g.id, epsilon_rank: g.rank }));
   for (const r of rows.slice(0, 10)) {
-    row(t, [r.id, num((eps[r.id] || {}).epsilon), r.epsilon_rank ?? "-", r.robust_rank ?? "-", num(r.p_fc),
+    row(t, [r.id, num(r.epsilon ?? (eps[r.id] || {}).epsilon), r.epsilon_rank ?? "-", r.robust_rank ?? "-", num(r.p_fc),
             num(r.epsilon_p10), r.id === job.summary.grasp_id ? "yes" : ""]);
   }
 }
