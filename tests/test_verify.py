@@ -349,3 +349,31 @@ def test_a_killed_run_leaves_no_worker(ball_run, tmp_path, sig):
     finally:
         if p.poll() is None:
             p.kill()
+
+
+def test_a_part_that_does_not_stay_where_it_was_put_is_unstable_not_a_clash():
+    """The part must rest where the design put it: one left 5 mm above the table falls before
+    anything of the hand touches it, and the pick says so (``unstable``, how far it went) rather
+    than blaming the fingers; on the table it stays within a fraction of a millimetre."""
+    from dataclasses import replace
+
+    inp = box_grasp()
+    still = _pick(inp, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
+    assert still.outcome == "success" and still.alone_mm < 0.3 and still.alone_deg < 0.5, still
+    fall = _pick(replace(inp, table_z_C=inp.table_z_C + 5.0), 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
+    assert fall.outcome == "unstable" and 4.5 < fall.alone_mm < 5.5, fall
+
+
+def test_a_fixture_holds_the_part_until_the_fingers_close_and_still_sees_a_clash():
+    """A part that does not rest as the design holds it is kept by a fixture until the fingers
+    have closed (here: 5 mm above the table, it is gripped there and lifted); fingers that come
+    down into it clash, pushed part or not."""
+    from dataclasses import replace
+
+    inp = replace(box_grasp(), table_z_C=box_grasp().table_z_C + 5.0, fixture=True)
+    held = _pick(inp, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
+    assert held.outcome == "success" and held.alone_mm < 0.3 and held.rise_mm > 95.0, held
+    for fixture in (True, False):  # the fingers open 3 mm less than the part is wide: they land on it
+        hit = replace(box_grasp(), jaw_approach_mm=box_grasp().jaw_grasp_mm - 3.0, fixture=fixture)
+        r = _pick(hit, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
+        assert r.outcome == "clash", (fixture, r)

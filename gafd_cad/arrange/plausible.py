@@ -28,19 +28,27 @@ def narrowest_width_mm(nodes: np.ndarray, approach_from: np.ndarray, steps: int 
     return float(np.min(proj.max(axis=0) - proj.min(axis=0)))
 
 
+def rests(arr: Arrangement, approach_from: np.ndarray, rules: DesignRules = RULES) -> bool:
+    """The part lies on a table in its file's orientation (one of its resting poses has the
+    approach side up), or nothing is known of its poses."""
+    if not arr.rest_poses:
+        return True
+    step = np.degrees(1.5 * TOL.mesh_angular_rad)  # the hull faces a rolling pose turns over
+    return any(p.holds(approach_from, rules.rest_match_deg, step) for p in arr.rest_poses)
+
+
 def warnings(arr: Arrangement, grasp: str, approach_from: np.ndarray | None, grip_force_n: float | None,
              rules: DesignRules = RULES, on_table: bool = False) -> list[str]:
     """The plausibility warnings of a run (``approach_from`` None: no design, no stroke check;
     ``on_table``: the part lies on a table in its file's orientation, the gripper above it)."""
     out = []
     if on_table and approach_from is not None and arr.rest_poses:
-        step = np.degrees(1.5 * TOL.mesh_angular_rad)  # the hull faces a rolling pose turns over
-        if not any(p.holds(approach_from, rules.rest_match_deg, step) for p in arr.rest_poses):
+        if not rests(arr, approach_from, rules):
             best = arr.rest_poses[0]
             out.append(f"the part does not rest in its file's orientation: on a table it lies in one of "
                        f"{len(arr.rest_poses)} pose(s), the likeliest {best.describe()}, none with the approach side "
-                       f"up; the design holds it as the file has it (in a fixture): use --rest stable for the part as "
-                       f"it lies")
+                       f"up; the design holds it as the file has it (in a fixture, which the verification models "
+                       f"too): use --rest stable for the part as it lies")
     cm, g = arr.contact, arr.gripper
     if cm.mu > rules.plausible_mu_max:
         source = "--mu" if cm.mu_source == "--mu" else f"the materials table ({cm.mu_source})"

@@ -56,14 +56,17 @@ class Setup:
     #: the widest an external grasp's contacts may lie apart along the closing axis (the jaws open
     #: plus each finger's reach past its jaw, the layout's rule); None: not screened
     max_span_mm: float | None = None
+    #: the part does not rest on the table as it is held (the file's orientation, which none of its
+    #: resting poses has): a fixture keeps it there (the verification models one)
+    fixture: bool = False
 
 
 def default_setup(nodes_W: np.ndarray, approach_from: np.ndarray, table_height_mm: float | None = None,
-                  max_span_mm: float | None = None) -> Setup:
+                  max_span_mm: float | None = None, fixture: bool = False) -> Setup:
     a = np.asarray(approach_from, dtype=float)
     a = a / np.linalg.norm(a)
     h = float(np.min(nodes_W @ a)) if table_height_mm is None else float(table_height_mm)
-    return Setup(a, h, max_span_mm)
+    return Setup(a, h, max_span_mm, fixture)
 
 
 @dataclass(frozen=True)

@@ -151,7 +151,7 @@ def params_document(design, arr, obstacles=()) -> dict:
                                 "normal": c["normal"]} for c in g.to_dict()["contacts"]]},
         "pose": {"rotation_C_to_W": design.pose.R.tolist(), "origin_W_mm": design.pose.origin_W.tolist(),
                  "approach_from": design.setup.approach_from.tolist(),
-                 "table_height_mm": design.setup.table_height_mm},
+                 "table_height_mm": design.setup.table_height_mm, "fixture": bool(design.setup.fixture)},
         "layout": {"jaw_grasp_mm": lay.jaw_grasp_mm, "jaw_approach_mm": lay.jaw_approach_mm,
                    "standoff_mm": lay.standoff_mm, "gap_mm": lay.gap_mm},
         "obstacles": [str(Path(o).resolve()) for o in obstacles],

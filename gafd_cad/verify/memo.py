@@ -35,7 +35,7 @@ def key(scene, spec, settings, force_n: float) -> str:
     meshes, tessellated anew by each run, are left out: they take part in nothing)."""
     import mujoco
 
-    from . import trial
+    from . import records, trial
 
     h = hashlib.sha256()
     h.update(scene.xml.encode())
@@ -45,6 +45,7 @@ def key(scene, spec, settings, force_n: float) -> str:
         h.update(name.encode())
         h.update(scene.assets[name])
     h.update(Path(trial.__file__).read_bytes())
+    h.update(Path(records.__file__).read_bytes())
     h.update(json.dumps([asdict(spec), settings.to_dict(), round(float(force_n), 9), mujoco.__version__,
                          __version__, FORMAT], sort_keys=True, default=str).encode())
     return h.hexdigest()[:32]

@@ -15,7 +15,7 @@ import numpy as np
 #: report.html carries the section between these, so ``gafd-cad verify OUT`` can replace it
 BEGIN, END = "<!-- verification -->", "<!-- /verification -->"
 COLOURS = {"success": "#2a9d4b", "slipped": "#e0a020", "dropped": "#d03030", "not_lifted": "#8040c0",
-           "clash": "#303030"}
+           "clash": "#303030", "unstable": "#3080c0"}
 
 
 def document(v) -> dict:
@@ -63,7 +63,8 @@ def lines(s: dict) -> list[str]:
               if s.get("grip_force_shake_n") is not None else "")]
     fails = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in s["failures"].items() if n)
     f = s["fidelity"]
-    extra = [f"fingers stop {f['shortfall_mm']:.2f} mm from the contacts, sink {f['penetration_mm']:.3f} mm"]
+    extra = [f"fingers stop {f['shortfall_mm']:.2f} mm from the contacts, sink {f['penetration_mm']:.3f} mm"
+             if s.get("nominal") != "unstable" else ""]  # the fingers never reached the part
     if fails:
         extra.insert(0, f"failures: {fails}")
     m = s.get("margins")
@@ -71,6 +72,8 @@ def lines(s: dict) -> list[str]:
         finite = [x for x in m["force_weights"].values() if x is not None]
         if finite:
             extra.append(f"weakest pull {min(finite):.1f} x the weight")
+    if s.get("fixture"):
+        extra.append("the part held in a fixture until the fingers closed (it does not rest as the design holds it)")
     if s["verdict"] == "inconclusive":
         extra.append(s.get("inconclusive_reason", ""))
     if s.get("reused"):
@@ -139,6 +142,8 @@ def section(v) -> str:
     rate = f"{s['successes']}/{s['trials']} ({100 * s['success_rate']:.0f} %, Wilson 95 % lower bound " \
            f"{100 * s['wilson_lower_95']:.0f} %)"
     rows = [("verdict", f"<b>{s['verdict']}</b> (needs {100 * s['min_success']:.0f} %)"), ("picks held", rate),
+            ("part", "held in a fixture until the fingers closed, then let go (it does not rest on the table as "
+                     "the design holds it)" if s.get("fixture") else "free on the table"),
             ("pose error", f"+-{pe['mm']:g} mm in the table plane, +-{pe['deg']:g} deg about the approach, seed {pe['seed']}"),
             ("grip force", f"{s['grip_force_n']:.3g} N set (template minimum {s['grip_force_template_min_n']:.3g} N, payload "
                            f"check {s['grip_force_payload_n']:.3g} N" + (f", the shake by hand physics {s['grip_force_shake_n']:.3g} N"
@@ -156,6 +161,9 @@ def section(v) -> str:
             ("engine", f"{s['engine']} {s['version']}, timestep {s['settings']['timestep_s'] * 1000:g} ms, "
                        f"{s['settings']['cone']} cone, impratio {s['settings']['impratio']:g}, noslip "
                        f"{s['settings']['noslip_iterations']}; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)")]
+    if s.get("nominal") == "unstable":  # the fingers never reached the part: nothing to measure them by
+        rows = [(a, "not measured: the part did not stay where the design put it" if a == "fidelity" else b)
+                for a, b in rows]
     if s["verdict"] == "inconclusive" and s.get("inconclusive_reason"):
         rows.insert(1, ("why inconclusive", s["inconclusive_reason"]))
     table = "<table>" + "".join(f"<tr><th>{html.escape(a)}</th><td>{b}</td></tr>" for a, b in rows) + "</table>"

@@ -3,8 +3,10 @@ pool, the break-away margins, the fidelity of the collision geometry, and the ve
 
 The verdict is ``pass`` when the success rate reaches ``min_success``, ``fail`` below it, and
 ``inconclusive`` when the fidelity bounds are missed (the fingers stop more than 0.3 mm short
-of the designed contacts at the nominal pose, or sink more than 0.2 mm into the part) or when a
-twice finer collision geometry moves the success rate by more than 10 points.
+of the designed contacts at the nominal pose, or sink more than 0.2 mm into the part), when a
+twice finer collision geometry moves the success rate by more than 10 points, or when the part
+does not stay where the design put it (it rolls or topples on the table before the hand touches
+it: the grasp was never tried).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ MAX_SHORTFALL_MM = 0.3
 MAX_PENETRATION_MM = 0.2
 #: a finer geometry may move the success rate by this much before the verdict is inconclusive
 MAX_REFINE_SHIFT = 0.10
-FAILURES = ("not_lifted", "dropped", "slipped", "clash")
+FAILURES = ("not_lifted", "dropped", "slipped", "clash", "unstable")
 
 
 @dataclass(frozen=True)
@@ -209,24 +211,38 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     k = sum(r.outcome == "success" for r in runs)
     n = len(runs)
     rate = k / n if n else float(nominal.outcome == "success")
-    refine = _refine(inp, opts, force, spec, errors, results, workers, step) \
-        if opts.refine_trials > 0 and bodies else None
+    refine_crash = ""
+    try:
+        refine = _refine(inp, opts, force, spec, errors, results, workers, step) \
+            if opts.refine_trials > 0 and bodies else None
+    except GeometryError as e:  # MuJoCo crashed on the finer geometry: the base figures stand, unconfirmed
+        refine, refine_crash = None, str(e)
     fidelity = {
         "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
         "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
         "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
         "bodies": [b.to_dict() for b in bodies], "refined": refine,
     }
+    if refine_crash:
+        fidelity["refine_error"] = refine_crash
     bounds_ok = abs(nominal.shortfall_mm) <= MAX_SHORTFALL_MM and nominal.penetration_mm <= MAX_PENETRATION_MM
     fidelity["within_bounds"] = bool(bounds_ok)
     stable = refine is None or abs(refine["shift"]) <= MAX_REFINE_SHIFT
     why = []
-    if abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
+    if nominal.outcome == "unstable":  # the fingers never met the part where it was designed to be
+        why.append(f"the part does not rest on the table in the design's pose: at the nominal pose it moved "
+                   f"{nominal.alone_mm:.0f} mm and turned {nominal.alone_deg:.0f} deg by itself before the hand "
+                   f"touched it (it rolls, topples or falls); design for a pose it rests in (--rest stable) or "
+                   f"hold it in a fixture")
+    elif abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
         why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm)")
     if nominal.penetration_mm > MAX_PENETRATION_MM:
         why.append(f"they sink {nominal.penetration_mm:.2f} mm into the part (bound {MAX_PENETRATION_MM} mm)")
     if not stable:
         why.append(f"a twice finer geometry moves the success rate by {100 * refine['shift']:+.0f} points")
+    if refine_crash:
+        why.append("the twice finer geometry could not be simulated (MuJoCo crashed on it: its contacts overflow the "
+                   f"{opts.settings.arena_mb} MB arena), so the figures of the base geometry are not confirmed")
     if why:
         verdict = "inconclusive"
     else:
@@ -241,7 +257,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "grip_force_spread": nominal.grip_force_spread,
         "pose_error": {"mm": _error_mm(opts, inp), "deg": opts.pose_error_deg, "seed": opts.seed},
         "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
-        "min_success": opts.min_success, "nominal": nominal.outcome,
+        "min_success": opts.min_success, "nominal": nominal.outcome, "fixture": bool(spec.fixture),
         "failures": {kind: sum(r.outcome == kind for r in runs) for kind in FAILURES},
         "margins": margins, "fidelity": fidelity, "verdict": verdict, "inconclusive_reason": "; ".join(why),
         "seconds": {"geometry": round(t_geom, 3), "trials": round(t_trials, 3),

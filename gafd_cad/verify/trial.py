@@ -9,16 +9,18 @@ vertical axis through its centre of mass.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ..kinds import GraspType
+from .records import PickSpec, PoseError, TrialResult  # noqa: F401 - the records of a pick, used with it
 from .scene import MM, SimSettings
 
 G = 9.81
 #: the part moved more than this before the jaws closed: the fingers hit it on the way in
 CLASH_MM, CLASH_DEG = 1.0, 2.0
+#: a part in a fixture cannot be pushed: the hand reaching this deep into it on the way down clashes
+FIXTURE_CLASH_MM = 0.5
 #: success: the part stays within these of its pose in the hand from the end of closing to the end
 SLIP_MM, SLIP_DEG = 2.0, 3.0
 #: lifted: the part rose at least this fraction of the lift
@@ -27,55 +29,6 @@ RISE_FRACTION = 0.95
 DROP_MM = 20.0
 #: break-away: the ramp stops at this slip
 BREAK_MM, BREAK_DEG = 1.0, 2.0
-
-
-@dataclass(frozen=True)
-class PoseError:
-    dx_mm: float  # in the table plane, along the closing axis
-    dy_mm: float  # in the table plane, across it
-    yaw_deg: float  # about the vertical through the centre of mass
-
-    @staticmethod
-    def sample(rng: np.random.Generator, mm: float, deg: float) -> "PoseError":
-        x, y, a = rng.uniform(-1.0, 1.0, 3)
-        return PoseError(float(x * mm), float(y * mm), float(a * deg))
-
-
-@dataclass(frozen=True)
-class TrialResult:
-    index: int
-    error: PoseError
-    outcome: str  # success | not_lifted (not gripped) | dropped (gripped, then lost) | slipped | clash
-    rise_mm: float
-    slip_mm: float  # the largest displacement in the hand from the end of closing on
-    slip_deg: float
-    grip_force_n: float  # finger 1's mean contact force on the part along the closing axis, through the hold
-    grip_force_spread: float  # (max - min) / mean of that force through the hold
-    shortfall_mm: float  # the fingers stopped this far short of the designed contacts (per side)
-    penetration_mm: float  # the deepest finger-part penetration through the hold
-    seconds: float
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d.update(d.pop("error"))
-        return d
-
-
-@dataclass(frozen=True)
-class PickSpec:
-    """The numbers a trial needs besides the model (picklable, for the worker processes)."""
-
-    grasp_type: str
-    jaw_grasp_mm: float
-    jaw_approach_mm: float
-    jaw_range_mm: tuple[float, float]
-    approach_lift_mm: float
-    com_C: tuple[float, float, float]
-
-    @staticmethod
-    def of(inp) -> "PickSpec":
-        return PickSpec(str(inp.grasp_type), inp.jaw_grasp_mm, inp.jaw_approach_mm, inp.jaw_range(1),
-                        inp.approach_lift_mm, tuple(map(float, inp.com_C)))
 
 
 class Pick:
@@ -95,12 +48,16 @@ class Pick:
                                                                      "hand_ry", "hand_rz")])
         self.jaw_q = np.array([model.jnt_qposadr[jid["jaw1"]], model.jnt_qposadr[jid["jaw2"]]])
         self.part_q = model.jnt_qposadr[jid["part"]]
+        self.part_v = model.jnt_dofadr[jid["part"]]
+        self.hold: np.ndarray | None = None  # the part's pose, kept by the fixture until release_t
+        self.release_t = 0.0
         self.part_b = model.body("part").id
         self.hand_b = model.body("hand").id
         self.part_geoms = set(np.nonzero(model.geom_bodyid == self.part_b)[0])
         self.finger_geoms = set(np.nonzero(np.isin(model.geom_bodyid, [model.body("jaw1").id,
                                                                         model.body("jaw2").id]))[0])
         self.jaw1_geoms = set(np.nonzero(model.geom_bodyid == model.body("jaw1").id)[0])
+        self.table_geoms = {model.geom("table").id}
         self.q_a = inp.jaw_approach_mm - inp.jaw_grasp_mm  # the jaws' joints at the approach
         ext = inp.grasp_type != GraspType.INTERNAL
         lo, hi = inp.jaw_range_mm
@@ -173,6 +130,10 @@ class Pick:
         d.ctrl[:] = self.q_a * MM
         d.qpos[self.hand_q] = [0.0, 0.0, self.lift0, 0.0, 0.0, 0.0]
         mj.mj_forward(m, d)
+        if self.inp.fixture:  # held where it was put until the fingers have closed on it
+            self.hold, self.release_t = d.qpos[self.part_q:self.part_q + 7].copy(), self._schedule()[2]
+        else:
+            self.hold = None
 
     def _rel(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.d
@@ -232,6 +193,24 @@ class Pick:
                     seen.add(1 if b in self.jaw1_geoms else 2)
         return seen == {1, 2}
 
+    def _hand_touches(self) -> bool:
+        """Anything but the table touches the part (a finger, a jaw, the housing)."""
+        d = self.d
+        for c in d.contact[:d.ncon]:
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
+                    return True
+        return False
+
+    def _hand_penetration(self) -> float:
+        """The deepest contact (mm) of anything but the table with the part."""
+        d, worst = self.d, 0.0
+        for c in d.contact[:d.ncon]:
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
+                    worst = max(worst, -float(c.dist))
+        return worst / MM
+
     def _penetration(self) -> float:
         d = self.d
         worst = 0.0
@@ -254,6 +233,9 @@ class Pick:
             d.ctrl[:] = target[i]
             if force is not None:
                 d.xfrc_applied[self.part_b] = force(d.time)
+            if self.hold is not None and d.time < self.release_t:
+                d.qpos[self.part_q:self.part_q + 7] = self.hold
+                d.qvel[self.part_v:self.part_v + 6] = 0.0
             mj.mj_step(m, d)
             if watch is not None and i % 4 == 0 and watch():
                 break
@@ -265,13 +247,29 @@ class Pick:
         sched = self._schedule()
         traj = self._traj(sched, shake)
         d = self.d
-        self.step_to(sched[0], traj)
+        start_p, start_R = d.xpos[self.part_b].copy(), d.xmat[self.part_b].reshape(3, 3).copy()
+        first: list = []  # the part's pose when the hand first touched it
+
+        pushed = [0.0]  # in a fixture: the hand's deepest reach into the part on the way down
+
+        def touched():
+            if not first and self._hand_touches():
+                first.append((d.xpos[self.part_b].copy(), d.xmat[self.part_b].reshape(3, 3).copy()))
+            if self.hold is not None:
+                pushed[0] = max(pushed[0], self._hand_penetration())
+            return False
+
+        self.step_to(sched[0], traj, watch=touched)
         settled_p = d.xpos[self.part_b].copy()
         settled_R = d.xmat[self.part_b].reshape(3, 3).copy()
-        self.step_to(sched[1], traj)
+        self.step_to(sched[1], traj, watch=touched)
         moved = np.linalg.norm(d.xpos[self.part_b] - settled_p) / MM
         turned = _angle(settled_R.T @ d.xmat[self.part_b].reshape(3, 3))
-        clash = moved > CLASH_MM or turned > CLASH_DEG
+        alone_p, alone_R = first[0] if first else (d.xpos[self.part_b], d.xmat[self.part_b].reshape(3, 3))
+        alone_mm = float(np.linalg.norm(alone_p - start_p)) / MM
+        alone_deg = _angle(start_R.T @ alone_R)
+        unstable = alone_mm > CLASH_MM or alone_deg > CLASH_DEG  # it did not stay where it was put
+        clash = not unstable and (moved > CLASH_MM or turned > CLASH_DEG or pushed[0] > FIXTURE_CLASH_MM)
         self.step_to(sched[2], traj)
         # short of the contacts: still open (external), or not yet open enough (internal)
         shortfall = (1.0 if self.inp.grasp_type != GraspType.INTERNAL else -1.0) * float(np.mean(d.qpos[self.jaw_q])) / MM
@@ -296,7 +294,9 @@ class Pick:
             self.step_to(self.duration(sched), traj, watch=watch)
         end_p, _ = self._rel()
         dropped = float(np.linalg.norm(end_p - ref_p)) / MM > DROP_MM or d.xpos[self.part_b][2] - settled_p[2] < 0.5 * self.s.lift_m
-        if clash:
+        if unstable:
+            outcome = "unstable"
+        elif clash:
             outcome = "clash"
         elif not gripped:  # the fingers closed on nothing (or on the part's side only one of them)
             outcome = "not_lifted"
@@ -308,7 +308,8 @@ class Pick:
             outcome = "success"
         f = np.array(forces) if forces else np.zeros(1)
         return TrialResult(index, err, outcome, float(rise), worst[0], worst[1], float(f.mean()),
-                           float((f.max() - f.min()) / max(f.mean(), 1e-9)), shortfall, pen, time.perf_counter() - t0)
+                           float((f.max() - f.min()) / max(f.mean(), 1e-9)), shortfall, pen, time.perf_counter() - t0,
+                           alone_mm, float(alone_deg))
 
     def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> float:
         """The force (N) or torque (N m) along ``direction`` (world) at which the held part slips
