@@ -105,6 +105,8 @@ class Server:
                 self.proc.wait()
                 raise AssertionError(f"the server did not stop within {within_s} s of SIGTERM")
         took = time.monotonic() - t0
+        assert self.proc.returncode == 0, (self.proc.returncode, self.log.read_text())  # a stop is not an error
+        assert "gafd-cad serve: stopped" in self.log.read_text() and "Traceback" not in self.log.read_text()
         left = session_pids(self.proc.pid)
         for pid in left:
             os.kill(pid, signal.SIGKILL)

@@ -115,5 +115,10 @@ def main(argv: list[str]) -> int:
     logging.getLogger("gafd_cad.serve").addHandler(logging.StreamHandler(sys.stderr))
     config = uvicorn.Config(app, host=a.host, port=a.port, log_level="warning", access_log=False,
                             timeout_graceful_shutdown=5, lifespan="on")
-    uvicorn.Server(config).run()
+    try:
+        uvicorn.Server(config).run()  # Ctrl-C or SIGTERM: it stops the jobs and returns
+    except KeyboardInterrupt:  # uvicorn passes the signal on to gafd-cad's own handler once it has stopped
+        pass
+    if not a.quiet:
+        print(f"gafd-cad serve: stopped; the jobs and their results stay in {data}", file=sys.stderr, flush=True)
     return 0
