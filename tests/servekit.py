@@ -17,6 +17,12 @@ from pathlib import Path
 from gafd_cad.batch.worker import session_pids
 
 
+#: ``gafd-cad`` that the kernel kills if the test's process dies first (a killed test run leaves
+#: no server: its jobs die with it too, as batch parts do)
+_DIES_WITH_THE_TEST = ("import sys; from gafd_cad.options import die_with_parent; die_with_parent(); "
+                       "from gafd_cad.cli import main; sys.exit(main(sys.argv[1:]))")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -30,7 +36,7 @@ class Server:
         self.log = self.data.parent / f"serve-{self.port}.log"
         self.data.parent.mkdir(parents=True, exist_ok=True)
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gafd_cad", "serve", "--host", "127.0.0.1", "--port", str(self.port),
+            [sys.executable, "-c", _DIES_WITH_THE_TEST, "serve", "--host", "127.0.0.1", "--port", str(self.port),
              "--data", str(self.data), *args],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(self.log, "w"), start_new_session=True)
         end = time.monotonic() + wait_s

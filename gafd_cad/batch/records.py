@@ -68,15 +68,23 @@ def status_of(code: int | None, stderr_tail: str, killed_for_time: bool) -> str:
     return STATUS.get(code, "internal-error")
 
 
+def error_line(log_text: str) -> str | None:
+    """The run's own one-line error (after ``gafd-cad: error:``), the last one it printed."""
+    for ln in reversed([ln.strip() for ln in log_text.splitlines()]):
+        for prefix in ("gafd-cad: error: ", "gafd-cad: internal error: "):
+            if ln.startswith(prefix):
+                return ln[len(prefix):]
+    return None
+
+
 def reason_of(code: int | None, stderr: str, killed_for_time: float | None, memory_mb: int | None) -> str:
     """One line saying why a run ended as it did: its own error line where it printed one."""
     if killed_for_time:
         return f"no result within --timeout-per-part {killed_for_time:g} s; the run was stopped"
     lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
-    for ln in reversed(lines):
-        for prefix in ("gafd-cad: error: ", "gafd-cad: internal error: "):
-            if ln.startswith(prefix):  # the part's --timeout is the batch's --timeout-per-part
-                return ln[len(prefix):].replace("--timeout ", "--timeout-per-part ")
+    own = error_line(stderr)
+    if own is not None:  # the part's --timeout is the batch's --timeout-per-part
+        return own.replace("--timeout ", "--timeout-per-part ")
     if code is not None and code < 0:
         name = signal.Signals(-code).name if -code in signal.valid_signals() else str(-code)
         hint = (f" (the kernel's OOM killer sends SIGKILL; the limit was {memory_mb} MB)"

@@ -29,14 +29,12 @@ def write_glb(out_folder: Path, glb: Path) -> dict:
     import numpy as np
     import trimesh
 
-    from ..occ import mesh, step
+    from ..occ import mesh, step, topo
 
     comps = step.read_step_names(Path(out_folder) / "assembly.step")
     if not comps:
         raise ValueError("assembly.step holds no components")
-    size = 0.0
-    for _, shape in comps:
-        size = max(size, float(np.ptp(np.asarray(mesh.shape_mesh(shape, 1.0)[0]), axis=0).max(initial=0.0)))
+    size = max(float(np.ptp(topo.bbox(shape), axis=0).max()) for _, shape in comps)
     scene = trimesh.Scene()
     counts = {}
     for name, shape in comps:

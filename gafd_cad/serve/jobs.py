@@ -23,7 +23,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..batch import worker
+from ..batch import records, worker
 from .store import Job, Store
 
 log = logging.getLogger("gafd_cad.serve")
@@ -55,15 +55,13 @@ def job_argv(job: Job, folder: Path, limits: Limits) -> list[str]:
 
 def error_line(log_text: str, replace: dict[str, str]) -> str:
     """The run's own one-line error, with the server's paths replaced by what the user knows."""
-    lines = [ln.strip() for ln in log_text.splitlines() if ln.strip()]
-    for ln in reversed(lines):
-        for prefix in ("gafd-cad: error: ", "gafd-cad: internal error: "):
-            if ln.startswith(prefix):
-                text = ln[len(prefix):]
-                for a, b in replace.items():
-                    text = text.replace(a, b)
-                return text
-    return lines[-1][:300] if lines else ""
+    text = records.error_line(log_text)
+    if text is None:
+        lines = [ln.strip() for ln in log_text.splitlines() if ln.strip()]
+        return lines[-1][:300] if lines else ""
+    for a, b in replace.items():
+        text = text.replace(a, b)
+    return text
 
 
 def summary_of(report: dict) -> dict:

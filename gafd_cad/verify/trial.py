@@ -193,23 +193,15 @@ class Pick:
                     seen.add(1 if b in self.jaw1_geoms else 2)
         return seen == {1, 2}
 
-    def _hand_touches(self) -> bool:
-        """Anything but the table touches the part (a finger, a jaw, the housing)."""
-        d = self.d
+    def _hand_contact(self) -> float | None:
+        """The deepest contact (mm) of anything but the table (a finger, a jaw, the housing) with
+        the part; None when nothing of the hand touches it."""
+        d, worst = self.d, None
         for c in d.contact[:d.ncon]:
             for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
                 if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
-                    return True
-        return False
-
-    def _hand_penetration(self) -> float:
-        """The deepest contact (mm) of anything but the table with the part."""
-        d, worst = self.d, 0.0
-        for c in d.contact[:d.ncon]:
-            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
-                    worst = max(worst, -float(c.dist))
-        return worst / MM
+                    worst = max(worst or 0.0, -float(c.dist) / MM)
+        return worst
 
     def _penetration(self) -> float:
         d = self.d
@@ -253,10 +245,11 @@ class Pick:
         pushed = [0.0]  # in a fixture: the hand's deepest reach into the part on the way down
 
         def touched():
-            if not first and self._hand_touches():
+            depth = self._hand_contact()
+            if not first and depth is not None:
                 first.append((d.xpos[self.part_b].copy(), d.xmat[self.part_b].reshape(3, 3).copy()))
-            if self.hold is not None:
-                pushed[0] = max(pushed[0], self._hand_penetration())
+            if self.hold is not None and depth is not None:
+                pushed[0] = max(pushed[0], depth)
             return False
 
         self.step_to(sched[0], traj, watch=touched)
