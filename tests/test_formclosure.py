@@ -115,6 +115,12 @@ def test_closure_form_wraps_the_tips_until_the_lp_says_form_closure(tmp_path):
     assert form["tip_mm"]["width"] > force["tip_mm"]["width"] and form["tip_mm"]["depth_in"] > force["tip_mm"]["depth_in"]
     for f in form["fingers"]:
         assert f["length_mm"] <= reps["form"][0]["gripper"]["max_finger_length_mm"]
+    # the wrapped fingers are beam-checked themselves, not left without a strength figure
+    st = form["strength"]
+    assert st is not None and all(s["stress_mpa"] <= s["allowable_mpa"] for s in st["fingers"])
+    sec = form["section_mm"]
+    assert all(s["section_mm"] == pytest.approx([sec["thickness"], sec["width"]]) for s in st["fingers"])
+    assert st["grip_force_n"] > 0 and len(st["fingers"]) == len(form["fingers"])
 
 
 def test_closure_form_refuses_a_cube_on_the_table_and_auto_keeps_force(tmp_path):

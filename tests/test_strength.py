@@ -61,10 +61,10 @@ def test_a_rubber_finger_is_checked_as_its_backing_and_every_finger_material_has
 
 def test_thickness_needed_brings_the_stress_within_the_allowable():
     mat = load_materials().strength_for("pla")
-    sc = strength.check([_finger([[0, 0], [0, 50]], 2.0, 6.0)], None, mat, "pla", 20.0, 0.0, 0.0)
+    sc = strength.check([_finger([[0, 0], [0, 50]], 2.0, 6.0)], mat, "pla", 20.0, 0.0, 0.0)
     assert not sc.ok and "overstressed" in sc.reason() and "25 MPa" in sc.reason()
     t = strength.thickness_needed(sc)
-    again = strength.check([_finger([[0, 0], [0, 50]], t, 6.0)], None, mat, "pla", 20.0, 0.0, 0.0)
+    again = strength.check([_finger([[0, 0], [0, 50]], t, 6.0)], mat, "pla", 20.0, 0.0, 0.0)
     assert again.ok and t > 2.0
 
 

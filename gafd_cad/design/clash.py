@@ -235,7 +235,7 @@ def build_scene(fingers: list[tuple[str, int, object]], part_C, boxes, jaw_grasp
     for b in boxes:
         moves = {"housing": "gripper", "jaw_1": "jaw1", "jaw_2": "jaw2"}[b.name]
         kind = "housing" if b.name == "housing" else "jaw"
-        if getattr(b, "mesh", None) is not None:  # the vendor's mesh
+        if b.mesh is not None:  # the vendor's mesh
             solids.append(Solid(b.name, kind, moves, b.solid_C(), MeshQuery(*b.mesh_C())))
         else:
             solids.append(box_solid(b.name, kind, moves, b.lo, b.hi))

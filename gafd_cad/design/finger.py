@@ -83,7 +83,7 @@ class PlateParams:
     lo: list  # box corners, C
     hi: list
     holes: list = field(default_factory=list)  # HoleParams
-    blocks: list = field(default_factory=list)  # [[lo], [hi]] boxes joined to the plate (a foot under the jaw's end)
+    blocks: list = field(default_factory=list)  # [[lo], [hi]] boxes joined to the plate (the foot that sits on the jaw's end face)
 
 
 @dataclass

@@ -86,7 +86,7 @@ class Plate:
     frame: np.ndarray
     exit: np.ndarray
     holes: tuple[HoleParams, ...]
-    blocks: tuple = ()  # ([lo], [hi]) boxes joined to it: the foot under the jaw's end
+    blocks: tuple = ()  # ([lo], [hi]) boxes joined to it: the foot that sits on the jaw's end face
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,7 +155,7 @@ def plate(g: Gripper, sigma: float, s: float, h: float, off: float) -> Plate:
         first_dir, axis = "approach", zj
     yj = np.cross(zj, xj)
     blocks, holes = [], []
-    if g.foot is not None and jaw.mount == Mount.CLOSING:  # screws along the approach, in a foot under the jaw's end
+    if g.foot is not None and jaw.mount == Mount.CLOSING:  # screws along the approach, through a foot on the jaw's end face
         below, t_f, depth, w_f = g.foot
         x0, x1 = sorted((sigma * s, sigma * (s + depth)))
         blocks.append(([x0, -w_f / 2, fz + below], [x1, w_f / 2, fz + below + t_f]))

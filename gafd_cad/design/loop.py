@@ -192,13 +192,16 @@ def build_design(grasp: GraspCandidate, arr: Arrangement, setup: Setup, opts: De
                   check.lift_mm, payload=payload, notes=notes, access=access)
 
 
-def _wrapped(d: Design, arr: Arrangement, setup: Setup, closure: str, tol: Tolerances):
-    """(design, notes, why not) after the wrap towards form closure of a clash-free design."""
+def _wrapped(d: Design, arr: Arrangement, setup: Setup, closure: str, tol: Tolerances, force: float | None = None):
+    """(design, notes, why not) after the wrap towards form closure of a clash-free design; every
+    wrap level is beam-checked like the set's own design (thickened once, or refused)."""
     from . import metrics, wrap
 
     def rebuild(o: DesignOptions) -> Design:
         pose, part_C, lay = plan(d.grasp, arr, setup, o, tol)
-        return build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
+        o, pose, part_C, lay, sc = _strong(d.grasp, arr, setup, o, tol, pose, part_C, lay, d.payload, force)
+        dk = build_design(d.grasp, arr, setup, o, pose, part_C, lay, tol, d.payload)
+        return replace(dk, strength=sc, notes=dk.notes + sc.notes())
     w = wrap.wrap(d, arr, rebuild, lambda x: metrics.closure_of(arr, x))
     if w.design is not None:
         return w.design, d.notes + w.notes, None
@@ -220,7 +223,7 @@ def strength_of(arr: Arrangement, lay: Layout, grasp_type, payload: Payload | No
     if grip_force_n is not None:
         force = max(force, float(grip_force_n))
     acc = payload.acceleration_m_s2 if payload is not None else 0.0
-    return strength.check(lay.fingers, arr.gripper, mat, arr.finger_material.name, force, arr.mass_g / 1000.0, acc,
+    return strength.check(lay.fingers, mat, arr.finger_material.name, force, arr.mass_g / 1000.0, acc,
                           thickened_from)
 
 
@@ -288,7 +291,7 @@ def run(arr: Arrangement, ranked, setup: Setup, opts: DesignOptions, max_attempt
             else:
                 outcome, reason = Outcome.DESIGNED, "clear"
                 if closure != "force":
-                    d, notes, why = _wrapped(d, arr, setup, closure, tol)
+                    d, notes, why = _wrapped(d, arr, setup, closure, tol, grip_force_n)
                     if why:
                         outcome, reason = Outcome.INFEASIBLE, why
                 why = accept(d) if accept and outcome == Outcome.DESIGNED else None

@@ -152,7 +152,7 @@ def _jaw_moment(C, face_xz, force_n: float, share_n: float) -> float:
     return round((force_n * abs(C[1] - face_xz[1]) + share_n * abs(C[0] - face_xz[0])) / 1000.0, 5)
 
 
-def check(fingers, gripper, mat: Strength, material: str, force_n: float, mass_kg: float, acceleration_m_s2: float,
+def check(fingers, mat: Strength, material: str, force_n: float, mass_kg: float, acceleration_m_s2: float,
           thickened_from_mm: float | None = None) -> StrengthCheck:
     """The beam check of a layout's fingers (``fingers``: FingerParams with their mounting frames in C)."""
     share = mass_kg * (G + acceleration_m_s2) / 2.0

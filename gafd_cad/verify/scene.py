@@ -280,7 +280,7 @@ def arc_poly(inp, lo_mm: float, hi_mm: float) -> np.ndarray:
 def _gripper_geom(box, assets: dict, mesh_xml: list) -> str:
     """The housing or a jaw: its box, or the convex hull of its vendor mesh (MuJoCo collides a mesh
     geom as its hull)."""
-    mesh = box.mesh_C() if getattr(box, "mesh", None) is not None else None
+    mesh = box.mesh_C()
     if mesh is None:
         return _box(box.name, box.lo, box.hi, "hand")
     assets[f"meshes/{box.name}.stl"] = _stl(_c2w(mesh[0]))
