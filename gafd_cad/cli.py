@@ -78,6 +78,30 @@ def options_from(args: argparse.Namespace) -> Options:
     )
 
 
+def family_options(opts: Options, parts: list, per: dict) -> list[Options]:
+    """One :class:`Options` a part: the command line's, with each part's own ``--grasp N:VALUE``
+    (and its manifest row's) values."""
+    from dataclasses import replace
+
+    from . import search
+
+    if per and max(per) > len(parts):
+        raise UsageError(f"a per-part option names part {max(per)}, but {len(parts)} part(s) were given")
+    out = []
+    for i, (part, own) in enumerate(parts, start=1):
+        vals = {**own, **per.get(i, {})}
+        if "grasp" in vals and vals["grasp"] not in set(GraspChoice):
+            raise UsageError(f"part {i} ({part.name}): --grasp must be {', '.join(GraspChoice)}, got {vals['grasp']!r}")
+        if "grasp" in vals:
+            vals["grasp"] = GraspChoice(vals["grasp"])
+        out.append(replace(opts, part=part, **vals))
+    if len(out) > 1 and any(search.wanted(o) for o in out):
+        raise UsageError("a family of parts takes one gripper and one approach a part, not auto; name them")
+    if len(out) > 1 and opts.grasp_only:
+        raise UsageError("--grasp-only ranks one part's grasps; give the parts one at a time")
+    return out
+
+
 class _Bars:
     """Progress bars on stderr (tqdm), one per long stage; none when not asked for.  With
     ``--progress-file`` every update is also a JSON line there (``label``, ``done``, ``total``)."""
@@ -208,7 +232,12 @@ COMMANDS = {"rebuild": _rebuild, "verify": _verify, "batch": _batch, "serve": _s
 def _main(argv: list[str]) -> int:
     if argv[:1] and argv[0] in COMMANDS:
         return COMMANDS[argv[0]](argv[1:])
+    from .cliargs import per_part_options, split_inputs
+
+    argv, per = per_part_options(argv)
     args = build_parser().parse_intermixed_args(argv)
+    parts, args.gripper = split_inputs(args.inputs)
+    args.part = parts[0][0] if parts else None
     if args.list_grippers or args.list_materials:
         from .arrange.gripper import available_grippers
         from .arrange.materials import load_materials
@@ -219,20 +248,26 @@ def _main(argv: list[str]) -> int:
     if args.part is None:
         raise UsageError("the following arguments are required: part; see gafd-cad --help")
     _setup_logging(args.verbose, args.quiet or args.json, args.progress_file)
-    opts = options_from(args)
+    family = family_options(options_from(args), parts, per)
+    opts = family[0]
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     from . import pipeline, search
 
     def work() -> int:
         with supervise.Deadline(args.timeout, watchdog=not supervised):
-            result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show, args.progress_file))
-        _warn(result.report.get("warnings", []))
+            if len(family) > 1:
+                from . import family as fam
+
+                result = fam.run(family, progress=_Bars(show, args.progress_file), sets=args.family_sets)
+            else:
+                result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show, args.progress_file))
+        _warn(result.report.get("warnings", []) + [w for p in result.report.get("parts", []) for w in p.get("warnings", [])])
         if args.json:
             print(json.dumps(json.loads((result.out_dir / "report.json").read_text()), indent=2))
         elif not args.quiet:
             from .output.report import summary
 
-            print(summary(result.report))
+            print(fam.summary(result.report) if len(family) > 1 else summary(result.report))
         return 0
 
     supervised = bool(args.timeout) and supervise.can_supervise()

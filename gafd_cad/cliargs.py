@@ -141,6 +141,7 @@ examples:
   gafd-cad parts/emergency_lamp_cap.step --grasp internal  fingers that open inside the cap
   gafd-cad part.step schunk_pgn_plus_p_80 -o fingers/      another gripper of the library, own folder
   gafd-cad part.step auto --rest stable --approach auto    every gripper, the part as it lies, the best side
+  gafd-cad bolt.step nut.step --grasp 2:internal           one finger pair for both parts (options per part: N:VALUE)
 
 other commands:
   gafd-cad rebuild params.yaml -o OUT   rebuild the fingers from an edited params.yaml
@@ -164,10 +165,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "Finger Design).",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("part", type=Path, nargs="?", help="the workpiece, a STEP file (.step/.stp)")
-    p.add_argument("gripper", nargs="?", default=None,
-                   help=f"gripper template name (see --list-grippers), a gripper YAML file, or auto: design with every "
-                        f"template and keep the first whose design passes (default: {DEFAULT_GRIPPER})")
+    p.add_argument("inputs", nargs="*", metavar="PART [PART ...] [GRIPPER]",
+                   help=f"the workpiece, a STEP file (.step/.stp); several STEP files (or a CSV manifest with columns "
+                        f"part, grasp, approach, part_material) get one finger pair for all of them. GRIPPER: a template "
+                        f"name (see --list-grippers), a gripper YAML file, or auto: design with every template and keep "
+                        f"the first whose design passes (default: {DEFAULT_GRIPPER})")
     p.add_argument("-o", "--out", type=Path, help="output folder (default: ./gafd_out/<part name>/)")
     p.add_argument("--force", action="store_true", help="replace an earlier result in the output folder")
     p.add_argument("--list-grippers", action="store_true", help="print the gripper templates and exit")
@@ -213,6 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "I-th most likely resting pose (1 when I is left out; report.json lists them)")
     d.add_argument("--table-height", type=float, metavar="MM",
                    help="the table plane's position along the approach axis (default: the part's lowest point)")
+    d.add_argument("--family-sets", type=_positive_int, default=2, metavar="K",
+                   help="several parts: each part's best K clash-free designs are combined into a shared pair (default 2)")
     d.add_argument("--max-attempts", type=_positive_int, default=D["max_attempts"],
                    help=f"grasp sets tried before giving up ({D['max_attempts']})")
     d.add_argument("--rank", choices=("robust", "epsilon"), default=D["rank"],
@@ -313,3 +317,75 @@ class _StageHandler(logging.Handler):
                 progress_line(self.path, stage=text)
             except OSError:
                 pass
+
+
+#: the options a part of a family may set for itself: ``--grasp 2:internal``
+PER_PART = {"--grasp": "grasp", "--approach": "approach", "--part-material": "part_material"}
+MANIFEST_COLUMNS = {"part", *PER_PART.values()}
+
+
+def per_part_options(argv: list[str]) -> tuple[list[str], dict[int, dict[str, str]]]:
+    """argv without the per-part values (``--grasp N:VALUE``), and those values by part number (1-based)."""
+    import re
+
+    rest, per = [], {}
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        key, eq, val = tok.partition("=")
+        if key in PER_PART:
+            value, step = (val, 1) if eq else ((argv[i + 1], 2) if i + 1 < len(argv) else ("", 1))
+            m = re.fullmatch(r"(\d+):(.+)", value)
+            if m:
+                if int(m[1]) < 1:
+                    raise UsageError(f"{key} {value}: parts are numbered from 1; see gafd-cad --help")
+                per.setdefault(int(m[1]), {})[PER_PART[key]] = m[2]
+                i += step
+                continue
+        rest.append(tok)
+        i += 1
+    return rest, per
+
+
+def read_manifest(path: Path) -> list[tuple[Path, dict[str, str]]]:
+    """A family's CSV manifest: one row a part (column ``part``, optional per-part options)."""
+    import csv
+
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise UsageError(f"{path}: cannot read the manifest ({e.__class__.__name__}); give a CSV with a part column")
+    if not rows or "part" not in (rows[0].keys()):
+        raise UsageError(f"{path}: a manifest needs a header with a part column (and optionally "
+                         f"{', '.join(sorted(MANIFEST_COLUMNS - {'part'}))})")
+    unknown = set(rows[0].keys()) - MANIFEST_COLUMNS
+    if unknown:
+        raise UsageError(f"{path}: unknown manifest column(s) {', '.join(sorted(unknown))}; the columns are "
+                         f"{', '.join(sorted(MANIFEST_COLUMNS))}")
+    out = []
+    for r in rows:
+        part = Path((r.get("part") or "").strip())
+        if not part.parts:
+            raise UsageError(f"{path}: a row without a part; every row names a STEP file")
+        if not part.is_absolute():
+            part = Path(path).parent / part
+        out.append((part, {k: v.strip() for k, v in r.items() if k != "part" and v and v.strip()}))
+    return out
+
+
+def split_inputs(inputs: list[str]) -> tuple[list[tuple[Path, dict]], str | None]:
+    """PART [PART ...] [GRIPPER]: the parts (with a manifest's own options) and the gripper.  The
+    first input is always a part; a later one is a part when it is a STEP file or a manifest."""
+    parts, grippers = [], []
+    for i, item in enumerate(inputs):
+        suffix = Path(item).suffix.lower()
+        if suffix == ".csv":
+            parts += read_manifest(Path(item))
+        elif i == 0 or suffix in (".step", ".stp"):
+            parts.append((Path(item), {}))
+        else:
+            grippers.append(item)
+    if len(grippers) > 1:
+        raise UsageError(f"one gripper for the family, got {', '.join(grippers)}; name the parts as .step/.stp files")
+    return parts, grippers[0] if grippers else None

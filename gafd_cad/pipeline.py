@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -24,6 +24,7 @@ from .arrange.sample import select_points
 from .design import aside, envelope, loop, payload, pose, robust_rank
 from .design.loop import Attempt, Design
 from .errors import NoFeasibleDesign, NoForceClosure, NotVerified, PayloadError, UsageError
+from .optcheck import check_options
 from .grasp import synthesis
 from .grasp.ranking import GraspCandidate, Synthesis, candidates
 from .kinds import ContactKind, GraspChoice, GraspType, Method, Outcome
@@ -54,13 +55,26 @@ def no_progress(label: str):
     return None
 
 
-def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_progress) -> Result:
-    check_options(opts)
-    t_start = time.perf_counter()
-    timings: dict[str, float] = {}
-    folder = OutputFolder(opts.out_dir(), force=opts.force)
-    folder.check()
+@dataclass
+class Prepared:
+    """A part's data arrangement and grasp stage, and (when designing) the sets the design loop is
+    offered with their payload checks and robust ranking: what :func:`run` and a family of parts
+    (:mod:`.family`) start their designs from."""
 
+    arr: Arrangement
+    sample_idx: np.ndarray
+    syn: Synthesis
+    setup: pose.Setup | None
+    rep: dict
+    timings: dict
+    offered: list = field(default_factory=list)
+    payloads: dict = field(default_factory=dict)
+    ranking: robust_rank.RobustRanking | None = None
+
+
+def prepare(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_progress) -> Prepared:
+    """Stages 1 and 2 for one part, and the design stage's offered sets (see :class:`Prepared`)."""
+    timings: dict[str, float] = {}
     t = time.perf_counter()
     log.info("data arrangement: %s", opts.part)
     arr = arrange(opts, tol)
@@ -100,22 +114,38 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
             + "more --points, or a finger material with more friction (--finger-material)")
     ranked = candidates(syn.ranked, sample_idx, arr.cloud)
     rep = report.build(opts, arr, sample_idx, syn, [g.to_dict() for g in ranked], warnings)
+    prep = Prepared(arr, sample_idx, syn, setup, rep, timings)
+    if designing:
+        offered = _offered(opts, arr, syn, sample_idx, setup, tol)
+        if opts.method != Method.ENVELOPE:
+            t_r = time.perf_counter()
+            prep.ranking = robust_rank.rank(arr, offered, setup, pose_error(opts), by=opts.rank, sets=opts.robust_sets,
+                                            seed=opts.seed, friction_sigma=opts.friction_sigma, tol=tol,
+                                            workers=resolve_workers(opts.workers), shake_g=SimSettings().shake_g)
+            offered = list(prep.ranking.offered)
+            timings["robust"] = time.perf_counter() - t_r
+            report.add_robust(rep, prep.ranking)
+        prep.offered, prep.payloads = _payloads(opts, arr, offered[:opts.max_attempts * RULES.offered_per_attempt],
+                                                setup, tol)
+    return prep
+
+
+def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_progress) -> Result:
+    check_options(opts)
+    t_start = time.perf_counter()
+    folder = OutputFolder(opts.out_dir(), force=opts.force)
+    folder.check()
+    t = time.perf_counter()
+    prep = prepare(opts, tol, progress)
+    arr, sample_idx, syn, setup, rep, timings = prep.arr, prep.sample_idx, prep.syn, prep.setup, prep.rep, prep.timings
+    ranking, payloads, offered = prep.ranking, prep.payloads, prep.offered
+    pts, inward = arr.cloud.points[sample_idx], -arr.cloud.normals[sample_idx]
+    designing = not opts.grasp_only
 
     result = Result(rep, folder.target, arr, sample_idx, syn)
     outcome, verification = None, None
     if designing:
         t = time.perf_counter()
-        offered = _offered(opts, arr, syn, sample_idx, setup, tol)
-        ranking = None
-        if opts.method != Method.ENVELOPE:
-            t_r = time.perf_counter()
-            ranking = robust_rank.rank(arr, offered, setup, pose_error(opts), by=opts.rank, sets=opts.robust_sets,
-                                       seed=opts.seed, friction_sigma=opts.friction_sigma, tol=tol,
-                                       workers=resolve_workers(opts.workers), shake_g=SimSettings().shake_g)
-            offered = list(ranking.offered)
-            timings["robust"] = time.perf_counter() - t_r
-            report.add_robust(rep, ranking)
-        offered, payloads = _payloads(opts, arr, offered[:opts.max_attempts * RULES.offered_per_attempt], setup, tol)
         checked: dict = {}
         accept = _acceptor(opts, arr, checked, progress) if opts.verify and opts.require_verified else None
         outcome = loop.run(arr, offered, setup, _design_options(opts), opts.max_attempts, tol,
@@ -349,50 +379,6 @@ def _offered_count(opts: Options) -> int:
     and the robust pass's sets."""
     tried = opts.max_attempts * RULES.offered_per_attempt
     return tried if opts.method == Method.ENVELOPE else max(tried, opts.robust_sets)
-
-
-def check_options(opts: Options) -> None:
-    if opts.points < 2:
-        raise UsageError(f"--points must be at least 2, got {opts.points}")
-    if opts.points > RULES.max_points:
-        raise UsageError(f"--points {opts.points} is more than the {RULES.max_points} gafd-cad samples; use fewer points")
-    for name, kind in (("grasp", GraspChoice), ("method", Method)):
-        value = getattr(opts, name)
-        if value not in set(kind):
-            raise UsageError(f"--{name} must be {', '.join(kind)}, got {value!r}")
-    if opts.require_verified and not opts.verify:
-        raise UsageError("--require-verified needs the verification that --no-verify skips; drop one of them")
-    if opts.trials < 0:
-        raise UsageError(f"--trials must be 0 or more, got {opts.trials}")
-    if not 0.0 <= opts.min_success <= 1.0:
-        raise UsageError(f"--min-success must lie in [0, 1], got {opts.min_success:g}")
-    if opts.pose_error is not None and (opts.pose_error[0] < 0 or opts.pose_error[1] < 0):
-        raise UsageError(f"--pose-error takes MM,DEG of 0 or more, got {opts.pose_error}")
-    if opts.grip_force_n is not None and opts.grip_force_n <= 0:
-        raise UsageError(f"--grip-force must be above 0 N, got {opts.grip_force_n:g}")
-    rest.parse_rest(opts.rest)
-    if opts.side_approach and opts.approach != "auto":
-        raise UsageError("--side-approach chooses the sides --approach auto tries; add --approach auto or drop it")
-    if opts.approach == "auto" or opts.gripper == "auto":
-        raise UsageError("--approach auto and the gripper auto run several designs: use gafd_cad.search.run")
-    if opts.approach != "above":
-        try:
-            pose.parse_direction(opts.approach)
-        except ValueError:
-            raise UsageError(f"--approach must be above, +x, -y, +z ... or three numbers nx,ny,nz not all zero, got "
-                             f"{opts.approach!r}") from None
-    if opts.closure not in ("force", "form", "auto"):
-        raise UsageError(f"--closure must be force, form or auto, got {opts.closure!r}")
-    if opts.rank not in ("robust", "epsilon"):
-        raise UsageError(f"--rank must be robust or epsilon, got {opts.rank!r}")
-    if opts.robust_sets < 1:
-        raise UsageError("--robust-sets must be at least 1")
-    if opts.friction_sigma < 0:
-        raise UsageError(f"--friction-sigma must be 0 or more, got {opts.friction_sigma:g}")
-    if opts.top_k < 1:
-        raise UsageError("--top must be at least 1")
-    if opts.budget < 1:
-        raise UsageError("--budget must be at least 1")
 
 
 __all__ = ["DEFAULTS", "Options", "DesignOptions", "Result", "run", "ContactKind", "GraspType"]

@@ -20,7 +20,7 @@ BASE = {"errors", "tolerances", "kinds", "options", "vec", "meshquery", "occ", "
 #: the orchestration on top, which may import everything
 # search: design runs over directions, grippers; batch: a catalogue of parts, one process each;
 # serve: the web page, its jobs run as batch parts
-TOP = {"cli", "cliargs", "pipeline", "search", "supervise", "__main__", "batch", "serve"}
+TOP = {"cli", "cliargs", "pipeline", "optcheck", "family", "search", "supervise", "__main__", "batch", "serve"}
 MAX_LINES = 400
 
 

@@ -42,6 +42,7 @@ class TipParams:
     vee_centre: list | None = None  # ... the round's centre [x, y] in C (the groove is symmetric about it)
     stroke_dir: list | None = None  # [[x, z], ...] unit directions the tip leaves the grasp along, spanning a
     #                                 linkage's arc (its tangent at the grasp to its chord); None: beta x
+    part: int = 0  # the workpiece of a family this tip holds (0: the run's one part, or the family's first)
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         c = np.asarray(self.contact, dtype=float)
@@ -204,10 +205,12 @@ class Built:
     notes: tuple[str, ...] = ()
 
 
-def build(params: FingerParams, part_C, part_grown_C=None) -> Built:
+def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
     """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
     workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
-    at the grasp pose; the piece that holds the plate is kept."""
+    at the grasp pose; the piece that holds the plate is kept.  ``others``: a family's other
+    workpieces, each placed where it sits against this finger in C (grown by the clearance
+    already), cut away with their shadows at every tip too."""
     from ..occ import build as b
     from ..occ import topo
 
@@ -227,14 +230,16 @@ def build(params: FingerParams, part_C, part_grown_C=None) -> Built:
             hi = np.max([t.box()[1] for t in params.tips], axis=0) + (clearance + 2.0)
             part_grown_C = b.offset_near(part_C, lo, hi, clearance)
         tool = part_grown_C
-    cut = b.cut(solid, tool)
+    cut = solid
     notes = []
-    for i, tip in enumerate(params.tips):
-        shadow = tip_shadow(tip, tool)
-        for prism in shadow.tools:
-            cut = b.cut(cut, prism)
-        if shadow.note:
-            notes.append(f"{params.name} tip {i + 1}: {shadow.note}")
+    for j, tool_j in enumerate((tool, *others)):
+        cut = b.cut(cut, tool_j)
+        for i, tip in enumerate(params.tips):
+            shadow = tip_shadow(tip, tool_j)
+            for prism in shadow.tools:
+                cut = b.cut(cut, prism)
+            if shadow.note:
+                notes.append(f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {shadow.note}")
     pieces = topo.subshapes(cut, "solid")
     if not pieces:
         raise OccError(f"{params.name} lies inside the workpiece")

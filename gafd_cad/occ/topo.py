@@ -118,6 +118,14 @@ def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
     return float(d.Value())
 
 
+def point_distance(shape: TopoDS_Shape, point) -> float:
+    """Exact distance (mm) from a point to the boundary of ``shape``."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+
+    x, y, z = (float(v) for v in point)
+    return distance(BRepBuilderAPI_MakeVertex(gp_Pnt(x, y, z)).Vertex(), shape)
+
+
 def outer_shell_faces(solid: TopoDS_Shape) -> list:
     """Faces of the solid's outer shell (internal voids excluded)."""
     shell = BRepClass3d.OuterShell_s(TopoDS.Solid_s(solid))

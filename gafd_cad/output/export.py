@@ -111,7 +111,7 @@ def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = T
     return out
 
 
-def write_assembly(tmp: Path, design, arr) -> Path:
+def write_assembly(tmp: Path, design, arr, name: str = "assembly.step") -> Path:
     from ..occ import build, step
 
     M = design.pose.matrix_C_to_W()
@@ -135,7 +135,7 @@ def write_assembly(tmp: Path, design, arr) -> Path:
         comps.append(step.Component(box.name, shape, HOUSING_RGB if box.name == "housing" else JAW_RGB, M @ T))
     order = {"workpiece": 0, "finger_1": 1, "finger_2": 2, "jaw_1": 3, "jaw_2": 4, "housing": 5}
     comps.sort(key=lambda c: order[c.name])
-    p = inside(tmp, "assembly.step")
+    p = inside(tmp, name)
     step.write_step(comps, p, assembly_name="gafd_assembly",
                     description=f"gafd-cad {__version__}: workpiece, fingers, jaws and housing at the grasp pose, mm")
     return p
@@ -238,6 +238,6 @@ def clash_markdown(doc: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_clash(tmp: Path, doc: dict) -> None:
-    inside(tmp, "clash_report.json").write_text(json.dumps(plain(doc, json_floats=True), indent=2) + "\n")
-    inside(tmp, "clash_report.md").write_text(clash_markdown(doc))
+def write_clash(tmp: Path, doc: dict, stem: str = "clash_report") -> None:
+    inside(tmp, f"{stem}.json").write_text(json.dumps(plain(doc, json_floats=True), indent=2) + "\n")
+    inside(tmp, f"{stem}.md").write_text(clash_markdown(doc))

@@ -65,11 +65,18 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
             grown = build.offset_solid(part_C, clearance)
         except OCC_ERRORS:
             grown = None  # each finger grows the part near its tips, as the design run did
-    solids_C = [build_finger(f, part_C, grown).solid for f in fingers]
+    members = _members(doc, params_path)
+    solids_C = [build_finger(f, part_C, grown, [_member_tool(m, f, clearance) for m in members]).solid
+                for f in fingers]
     built = [(f, export.to_mount_frame(s, f.mount_frame_C)) for f, s in zip(fingers, solids_C)]
     check = _clash_check(doc, params_path, gripper, fingers, solids_C, part_C, M)
     clash_doc = export.motion_document(doc["grasp"]["id"], check, [])
     clashing = [p for p in check.pairs if p.verdict == Verdict.CLASH]
+    for m in members:  # a family: every other part with the same fingers at its own pose and jaw positions
+        moved = [_shift(s, _family_dx(m, f)) for f, s in zip(fingers, solids_C)]
+        mdoc = {**doc, "pose": {**doc["pose"], **m["pose"]}, "layout": m["layout"]}
+        mc = _clash_check(mdoc, params_path, gripper, fingers, moved, m["part_C"], m["M"])
+        clashing += [p for p in mc.pairs if p.verdict == Verdict.CLASH]
     summary = {"schema_version": 1, "params": str(Path(params_path).resolve()), "finger_material": material,
                "fingers": [], "clash": {"verdict": clash_doc["verdict"], "pairs": [clash.clash_reason(p) for p in clashing]}}
     with folder as tmp:
@@ -85,6 +92,54 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
         raise RebuiltClash(f"clash: {clash.clash_reason(clashing[0])}{more}; the fingers and clash_report.md are in "
                            f"{out}; change the finger's dimensions in {params_path} and rebuild")
     return summary
+
+
+def _family_dx(m: dict, f: FingerParams) -> float:
+    """How far finger ``f`` stands from the reference's place for family member ``m`` (along x of C)."""
+    return (-1.0 if f.jaw == 1 else 1.0) * float(m["jaw_offset_mm"])
+
+
+def _shift(shape, dx: float):
+    from ..occ import transform
+
+    T = np.eye(4)
+    T[0, 3] = dx
+    return transform.transformed(shape, T)
+
+
+def _members(doc: dict, params_path: Path) -> list[dict]:
+    """A family's other parts (params.yaml ``family[1:]``), each loaded and placed in its moved frame."""
+    from ..occ import transform
+
+    out = []
+    for m in (doc.get("family") or [])[1:]:
+        try:
+            R = np.array(m["pose"]["rotation_C_to_W"], dtype=float)
+            M = np.eye(4)
+            M[:3, :3], M[:3, 3] = R, np.array(m["pose"]["origin_W_mm"], dtype=float)
+            f = Path(m["part"]["file"])
+            f = f if f.is_absolute() else (Path(params_path).resolve().parent / f).resolve()
+            part = load_part(f, solid=int(m["part"].get("solid", 1)))
+            out.append({**m, "M": M, "part_C": transform.transformed(part.solid, np.linalg.inv(M))})
+        except (KeyError, TypeError, ValueError) as e:
+            raise ConfigError(f"{params_path}: malformed family entry ({e.__class__.__name__}: {e}); "
+                              f"start again from a params.yaml that gafd-cad wrote") from None
+    return out
+
+
+def _member_tool(m: dict, f: FingerParams, clearance: float):
+    """Family member ``m`` where it sits against finger ``f`` (the reference's frame), grown by the clearance."""
+    from ..occ import OCC_ERRORS, build
+
+    tool = _shift(m["part_C"], -_family_dx(m, f))
+    if clearance <= 0:
+        return tool
+    try:
+        return build.offset_solid(tool, clearance)
+    except OCC_ERRORS:
+        lo = np.min([t.box()[0] for t in f.tips], axis=0) - (clearance + 2.0)
+        hi = np.max([t.box()[1] for t in f.tips], axis=0) + (clearance + 2.0)
+        return build.offset_near(tool, lo, hi, clearance)
 
 
 def _gripper(doc: dict, params_path: Path):
