@@ -258,7 +258,9 @@ def _main(argv: list[str]) -> int:
             if len(family) > 1:
                 from . import family as fam
 
-                result = fam.run(family, progress=_Bars(show, args.progress_file), sets=args.family_sets)
+                modes = {"auto": ("overlaid", "side by side"), "overlaid": ("overlaid",),
+                         "side-by-side": ("side by side",)}[args.family_placement]
+                result = fam.run(family, progress=_Bars(show, args.progress_file), sets=args.family_sets, modes=modes)
             else:
                 result = (search.run if search.wanted(opts) else pipeline.run)(opts, progress=_Bars(show, args.progress_file))
         _warn(result.report.get("warnings", []) + [w for p in result.report.get("parts", []) for w in p.get("warnings", [])])

@@ -151,7 +151,7 @@ other commands:
 
 exit codes: 0 ok, 1 internal error (a bug), 2 bad command line, 3 part file unreadable,
 4 part not a usable solid, 5 gripper/materials file problem, 6 no force-closure grasp,
-7 no clash-free design, 8 gripper cannot hold the part, 9 output folder problem, 10 timeout,
+7 no clash-free design (several parts: no pair they can share), 8 gripper cannot hold the part, 9 output folder problem, 10 timeout,
 11 no design passed the verification (--require-verified), 12 (batch --ray) Ray not installed or not reachable,
 13 (serve) the address cannot be listened on or the data folder cannot be used.
 See README.md for the outputs."""
@@ -217,6 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the table plane's position along the approach axis (default: the part's lowest point)")
     d.add_argument("--family-sets", type=_positive_int, default=2, metavar="K",
                    help="several parts: each part's best K clash-free designs are combined into a shared pair (default 2)")
+    d.add_argument("--family-placement", choices=("auto", "overlaid", "side-by-side"), default="auto",
+                   help="several parts: overlaid (their tips share one region of the finger), side-by-side (each part "
+                        "its own region along the jaw's width) or auto (default: overlaid, else side by side)")
     d.add_argument("--max-attempts", type=_positive_int, default=D["max_attempts"],
                    help=f"grasp sets tried before giving up ({D['max_attempts']})")
     d.add_argument("--rank", choices=("robust", "epsilon"), default=D["rank"],

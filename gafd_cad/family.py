@@ -91,7 +91,8 @@ def _prepared(o: Options, name: str, tol: Tolerances, progress):
         raise type(e)(f"{name}: {e}") from None
 
 
-def run(opts: list[Options], tol: Tolerances = TOL, progress=pipeline.no_progress, sets: int = 2) -> FamilyResult:
+def run(opts: list[Options], tol: Tolerances = TOL, progress=pipeline.no_progress, sets: int = 2,
+        modes: tuple[str, ...] = family.MODES) -> FamilyResult:
     for o in opts:
         pipeline.check_options(o)
     t_start = time.perf_counter()
@@ -110,9 +111,12 @@ def run(opts: list[Options], tol: Tolerances = TOL, progress=pipeline.no_progres
     combos = sorted(itertools.product(*[range(len(p)) for p in pools]), key=lambda c: (max(c), sum(c)))[:MAX_COMBOS]
     tried, found = [], []
     clearance = opts[0].design.clearance_mm
-    for c in combos:
+    bar = progress("shared finger pairs")
+    for n, c in enumerate(combos):
+        if bar:
+            bar(n, len(combos))
         members = [pool[i] for pool, i in zip(pools, c)]
-        for mode in family.MODES:
+        for mode in modes:
             t = time.perf_counter()
             rec = {"sets": {m.name: m.design.grasp.id for m in members}, "mode": mode}
             try:
@@ -125,6 +129,8 @@ def run(opts: list[Options], tol: Tolerances = TOL, progress=pipeline.no_progres
                           "seconds": round(time.perf_counter() - t, 2)})
             found.append((min(m.score for m in members), -sh.volume_mm3, len(tried), sh, members))
             break  # side by side only when the overlaid tips do not serve every part
+    if bar:
+        bar(len(combos), len(combos))
     if not found:
         raise NoFeasibleDesign(_no_pair(tried))
     _, _, _, sh, members = max(found, key=lambda f: (f[0], f[1], -f[2]))
@@ -225,6 +231,16 @@ def _html(path: Path, preps, members, sh, parts, docs, out) -> None:
                                      (", ".join(f"{k} {v}" for k, v in t["sets"].items()), t["mode"], t["outcome"],
                                       t["reason"])) + "</tr>")
     body.append("</table>")
+    body.append("<table><tr><th>part</th><th>grasp set</th><th>jaws at (mm)</th><th>frame moved (mm)</th>"
+                "<th>contacts off the finger (mm)</th><th>clash</th><th>verification</th></tr>")
+    for p in parts:
+        d, v = p["design"], p.get("verification")
+        cells = (f'<a href="#{html.escape(p["name"])}">{html.escape(p["name"])}</a>', html.escape(d["grasp_id"]),
+                 f"{d['jaw_grasp_mm']:.2f}", html.escape(", ".join(f"{x:.1f}" for x in d["placement"]["frame_shift_mm"])),
+                 f"{max(d['contact_gaps_mm']):.3f}", html.escape(p["clash"]["verdict"]),
+                 html.escape(f"{v['verdict']} ({v['successes']}/{v['trials']})" if v else "not run"))
+        body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    body.append("</table>")
     import base64
 
     png = figure(sh, members, path.parent / "family.png")
@@ -241,7 +257,7 @@ def _html(path: Path, preps, members, sh, parts, docs, out) -> None:
             png.rename(path.parent / f"preview_{m.name}.png")
         head = head or (text.split("<body>", 1)[0] if "<body>" in text else "<html><body>")
         inner = text.split("<body>", 1)[-1].rsplit("</body>", 1)[0]
-        body.append(f'<section id="{html.escape(m.name)}"><h1>{html.escape(m.name)}</h1>{inner}</section>')
+        body.append(f'<section id="{html.escape(m.name)}">{inner}</section>')
     path.write_text(head + "<body>" + "\n".join(body) + "</body></html>\n")
     first = path.parent / f"preview_{members[0].name}.png"
     if first.exists():  # the picture file browsers and the batch's index show

@@ -111,6 +111,29 @@ def test_contact_check_measures_the_gap_to_the_finger(family_run):
     assert topo.point_distance(finger, c - 1.5 * away) == pytest.approx(1.5, abs=0.3)
 
 
+@pytest.mark.xdist_group("family")
+def test_side_by_side_gives_each_part_its_own_region(family_run, tmp_path):
+    """--family-placement side-by-side: the cylinder sits beside the ball along the jaw's width
+    (past the ball's side, plus the air between them), its own imprint on the wider tips."""
+    from gafd_cad.occ import build, step, topo
+
+    out = tmp_path / "out"
+    r = run_cli(BALL, CYL, "-o", out, "--no-verify", "--no-html", "--family-sets", "1", "--family-placement", "side-by-side")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["family"]["mode"] == "side by side"
+    ball, cyl = rep["parts"]
+    dy = cyl["design"]["placement"]["frame_shift_mm"][1]
+    assert dy >= 20.0 + 15.0 + 3.0 - 0.5  # the ball's radius, the cylinder's, the air
+    assert rep["family"]["shared_volume_mm3"] > family_run[1]["family"]["shared_volume_mm3"]  # wider tips than overlaid
+    for p in rep["parts"]:
+        a = dict(step.read_step_names(out / f"assembly_{p['name']}.step"))
+        for k in ("finger_1", "finger_2"):
+            assert build.common_volume(a[k], a["workpiece"]) < 0.01
+        for c, jaw in _contacts_W(p):
+            assert topo.point_distance(a[f"finger_{jaw}"], c) < 0.05
+
+
 def test_a_part_wider_than_the_stroke_ends_the_family_with_exit_7(tmp_path):
     """The ball with a 150 x 150 x 5 mm plate lying on the table: from above every chord of the
     plate is wider than the 2F-85 can span; the one line names the plate and the stroke."""
