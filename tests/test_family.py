@@ -94,6 +94,14 @@ def test_params_rebuild_the_shared_fingers_with_every_imprint(family_run, tmp_pa
 
 
 @pytest.mark.xdist_group("family")
+def test_verify_names_a_family_folder(family_run):
+    out, _, _ = family_run
+    r = run_cli("verify", out, "--trials", "1")
+    assert r.returncode == 3 and "Traceback" not in r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "one finger pair for several parts" in r.stderr
+
+
+@pytest.mark.xdist_group("family")
 def test_contact_check_measures_the_gap_to_the_finger(family_run):
     """The check that keeps one part's imprint from cutting another's contacts: the distance from a
     contact to its finger, 0 on the surface and the offset when moved off it into the air."""

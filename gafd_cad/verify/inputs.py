@@ -119,6 +119,9 @@ def from_folder(out: Path) -> SimInputs:
     out = Path(out)
     if not out.is_dir():
         raise InputError(f"{out} is not a folder; give the output folder of a gafd-cad design run")
+    if not (out / "clash_report.json").is_file() and any(out.glob("clash_report_*.json")):  # a family's folder
+        raise InputError(f"{out} holds one finger pair for several parts, which gafd-cad verify does not take yet; "
+                         f"the design run verifies every part (leave out --no-verify)")
     need = ["params.yaml", "report.json", "finger_1.step", "finger_2.step", "clash_report.json"]
     missing = [n for n in need if not (out / n).is_file()]
     if missing:
