@@ -32,7 +32,7 @@ import numpy as np
 from ..kinds import GraspType, Verdict
 from ..tolerances import TOL, Tolerances
 from . import clash, interface
-from .finger import Built, FingerParams, PlateParams, TipParams
+from .finger import Built, FingerParams, PlateParams, TipParams, grown
 from .finger import build as build_finger
 from .pose import Infeasible
 
@@ -140,25 +140,10 @@ def _joining_block(tips: list[TipParams], clearance: float) -> list:
     return [[x0, float(lo[1]), float(lo[2])], [x1, float(hi[1]), float(hi[2])]]
 
 
-def _grown(part_C, clearance: float, tips: list[TipParams]):
-    from ..occ import OCC_ERRORS, build
-
-    if clearance <= 0:
-        return part_C
-    try:
-        return build.offset_solid(part_C, clearance)
-    except OCC_ERRORS:
-        lo = np.min([t.box()[0] for t in tips], axis=0) - (clearance + 2.0)
-        hi = np.max([t.box()[1] for t in tips], axis=0) + (clearance + 2.0)
-        return build.offset_near(part_C, lo, hi, clearance)
-
-
 def _part_C(m: Member, t: np.ndarray):
     from ..occ import transform
 
-    T = np.eye(4)
-    T[:3, 3] = t
-    return transform.transformed(m.design.part_C, T)
+    return transform.translated(m.design.part_C, t)
 
 
 def shared_fingers(members: list[Member], pls: list[Placement], clearance: float) -> tuple[Built, ...]:
@@ -177,10 +162,10 @@ def shared_fingers(members: list[Member], pls: list[Placement], clearance: float
         tips = [replace(t, z_limit=z_limit) for t in tips]
         bridges.append(_joining_block(tips, clearance))
         params = replace(f0, tips=tips, bridges=bridges)
-        others = [_grown(_part_C(m, _finger_shift(f0.jaw, pl)), clearance, tips)
+        others = [grown(_part_C(m, _finger_shift(f0.jaw, pl)), clearance, tips)
                   for m, pl in zip(members[1:], pls[1:])]
         try:
-            out.append(build_finger(params, ref.part_C, _grown(ref.part_C, clearance, tips), others))
+            out.append(build_finger(params, ref.part_C, grown(ref.part_C, clearance, tips), others))
         except OCC_ERRORS as e:
             raise Infeasible(f"{members[0].name}: OpenCascade could not build the shared {f0.name} "
                              f"({str(e).strip()[:100]})") from None
@@ -220,10 +205,8 @@ def member_design(m: Member, pl: Placement, fingers: tuple[Built, ...], ref, cle
     for b, own in zip(fingers, d.layout.fingers):
         t = np.array([_sigma(b.params.jaw) * pl.d_mm, 0.0, 0.0])
         p = translated(b.params, t)
-        M = np.eye(4)
-        M[:3, 3] = t
         moved.append(p)
-        built.append(Built(p, transform.transformed(b.solid, M), b.notes))
+        built.append(Built(p, transform.translated(b.solid, t), b.notes))
         reach = max(-t_.beta * t_.front_x() for t_ in p.tips)
         extra = max(extra, reach - max(-t_.beta * t_.front_x() for t_ in own.tips))
     s_a = s_i + (d.layout.jaw_approach_mm - d.layout.jaw_grasp_mm) + sign * extra

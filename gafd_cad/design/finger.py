@@ -205,6 +205,24 @@ class Built:
     notes: tuple[str, ...] = ()
 
 
+def grown(part_C, clearance: float, tips, whole: bool = True):
+    """The part grown by ``clearance``: all of it (when ``whole`` and OpenCascade can offset it),
+    else the piece of it near the ``tips``; the part itself when the clearance is 0."""
+    from ..occ import OCC_ERRORS
+    from ..occ import build as b
+
+    if clearance <= 0:
+        return part_C
+    if whole:
+        try:
+            return b.offset_solid(part_C, clearance)
+        except OCC_ERRORS:
+            pass
+    lo = np.min([t.box()[0] for t in tips], axis=0) - (clearance + 2.0)
+    hi = np.max([t.box()[1] for t in tips], axis=0) + (clearance + 2.0)
+    return b.offset_near(part_C, lo, hi, clearance)
+
+
 def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
     """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
     workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
@@ -225,11 +243,7 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
     tool = part_C
     if clearance > 0:
         # the whole part grown when OpenCascade could offset it, else the piece at the tips
-        if part_grown_C is None:
-            lo = np.min([t.box()[0] for t in params.tips], axis=0) - (clearance + 2.0)
-            hi = np.max([t.box()[1] for t in params.tips], axis=0) + (clearance + 2.0)
-            part_grown_C = b.offset_near(part_C, lo, hi, clearance)
-        tool = part_grown_C
+        tool = part_grown_C if part_grown_C is not None else grown(part_C, clearance, params.tips, whole=False)
     cut = solid
     notes = []
     for j, tool_j in enumerate((tool, *others)):

@@ -18,6 +18,13 @@ def trsf_from_matrix(pose: np.ndarray) -> gp_Trsf:
     return t
 
 
+def translated(shape: TopoDS_Shape, t) -> TopoDS_Shape:
+    """A copy of ``shape`` moved by the vector ``t`` (3,)."""
+    T = np.eye(4)
+    T[:3, 3] = np.asarray(t, dtype=float)
+    return transformed(shape, T)
+
+
 def transformed(shape: TopoDS_Shape, pose: np.ndarray) -> TopoDS_Shape:
     """A copy of ``shape`` moved by the rigid pose (geometry copied, not a location)."""
     if np.allclose(pose, np.eye(4)):

@@ -23,6 +23,7 @@ from ..arrange.yamlio import read_yaml, templates_dir
 from ..design import clash
 from ..design.finger import FingerParams
 from ..design.finger import build as build_finger
+from ..design.finger import grown
 from ..design.jaws import gripper_boxes
 from ..errors import ConfigError, RebuiltClash
 from ..kinds import Verdict
@@ -102,9 +103,7 @@ def _family_dx(m: dict, f: FingerParams) -> float:
 def _shift(shape, dx: float):
     from ..occ import transform
 
-    T = np.eye(4)
-    T[0, 3] = dx
-    return transform.transformed(shape, T)
+    return transform.translated(shape, (dx, 0.0, 0.0))
 
 
 def _members(doc: dict, params_path: Path) -> list[dict]:
@@ -129,17 +128,7 @@ def _members(doc: dict, params_path: Path) -> list[dict]:
 
 def _member_tool(m: dict, f: FingerParams, clearance: float):
     """Family member ``m`` where it sits against finger ``f`` (the reference's frame), grown by the clearance."""
-    from ..occ import OCC_ERRORS, build
-
-    tool = _shift(m["part_C"], -_family_dx(m, f))
-    if clearance <= 0:
-        return tool
-    try:
-        return build.offset_solid(tool, clearance)
-    except OCC_ERRORS:
-        lo = np.min([t.box()[0] for t in f.tips], axis=0) - (clearance + 2.0)
-        hi = np.max([t.box()[1] for t in f.tips], axis=0) + (clearance + 2.0)
-        return build.offset_near(tool, lo, hi, clearance)
+    return grown(_shift(m["part_C"], -_family_dx(m, f)), clearance, f.tips)
 
 
 def _gripper(doc: dict, params_path: Path):
