@@ -183,9 +183,7 @@ def _write(folder: OutputFolder, opts, preps, members, sh: family.Shared, tried,
             docs.append(clash_doc)
             export.write_clash(tmp, clash_doc, f"clash_report_{m.name}")
             rep = prep.rep
-            rb = prep.ranking.figures.get(d.grasp.id) if prep.ranking is not None else None
-            if rb is None:
-                rb = robust_rank.of_design(m.arr, d, pipeline.pose_error(o), o.seed, o.friction_sigma)
+            rb = robust_rank.for_design(prep.ranking, m.arr, d, pipeline.pose_error(o), o.seed, o.friction_sigma)
             report.add_design(rep, o, m.arr, d, fingers, clash_doc, metrics.evaluate(m.arr, d), len(prep.offered),
                               prep.syn, rb.to_dict())
             rep["design"]["assembly"] = f"assembly_{m.name}.step"

@@ -135,7 +135,6 @@ def run(opts: Options, tol: Tolerances = TOL, progress: ProgressFactory = no_pro
     t_start = time.perf_counter()
     folder = OutputFolder(opts.out_dir(), force=opts.force)
     folder.check()
-    t = time.perf_counter()
     prep = prepare(opts, tol, progress)
     arr, sample_idx, syn, setup, rep, timings = prep.arr, prep.sample_idx, prep.syn, prep.setup, prep.rep, prep.timings
     ranking, payloads, offered = prep.ranking, prep.payloads, prep.offered
@@ -367,9 +366,7 @@ def _write_design(tmp: Path, opts: Options, arr: Arrangement, d: Design, rep: di
     export.write_params(tmp, export.params_document(d, arr, opts.obstacles))
     clash_doc = export.clash_document(d)
     export.write_clash(tmp, clash_doc)
-    rb = ranking.figures.get(d.grasp.id) if ranking is not None else None
-    if rb is None:  # not among the sets the robust pass scored (the enveloping method's, or --robust-sets)
-        rb = robust_rank.of_design(arr, d, pose_error(opts), opts.seed, opts.friction_sigma)
+    rb = robust_rank.for_design(ranking, arr, d, pose_error(opts), opts.seed, opts.friction_sigma)
     report.add_design(rep, opts, arr, d, fingers, clash_doc, metrics.evaluate(arr, d), offered, syn, rb.to_dict())
     return clash_doc
 

@@ -110,4 +110,12 @@ def of_design(arr, d, pose_error: tuple[float, float], seed: int = 0,
                              torque_share=torque_share(arr, g, p, d.setup))
 
 
-__all__ = ["DEFAULT_SETS", "RobustRanking", "of_design", "rank", "torque_share"]
+def for_design(ranking: RobustRanking | None, arr, d, pose_error: tuple[float, float], seed: int = 0,
+               friction_sigma: float = robust.FRICTION_SIGMA) -> robust.Robustness:
+    """The robust figures of a design's set: the robust pass's, else :func:`of_design` (a set the pass
+    did not score: the enveloping method's, or one past ``--robust-sets``)."""
+    rb = ranking.figures.get(d.grasp.id) if ranking is not None else None
+    return rb if rb is not None else of_design(arr, d, pose_error, seed, friction_sigma)
+
+
+__all__ = ["DEFAULT_SETS", "RobustRanking", "for_design", "of_design", "rank", "torque_share"]
