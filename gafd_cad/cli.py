@@ -36,10 +36,12 @@ def _verify(argv: list[str]) -> int:
     from .verify.outputs import lines
     from .verify.stage import VerifyOptions
 
+    if args.use_scene and args.mu is not None:
+        raise UsageError("--mu does not apply to --use-scene: the scene's friction is in its scene.xml; drop one of them")
     mm, deg = args.pose_error if args.pose_error else (None, 5.0)
     opts = VerifyOptions(trials=args.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=args.min_success,
                          seed=args.seed, grip_force_n=args.grip_force, workers=args.workers,
-                         reuse=not args.fresh)
+                         reuse=not args.fresh, friction=args.mu)
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     bars = _Bars(show)
     v = verify_folder(args.out, opts, args.use_scene, bars("verify"), bars("collision geometry"))

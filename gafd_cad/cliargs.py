@@ -115,6 +115,8 @@ def build_verify_parser() -> argparse.ArgumentParser:
     _verify_arguments(p, D)
     p.add_argument("--seed", type=int, default=D["seed"], help=f"seed of the pose errors (default {D['seed']})")
     p.add_argument("--workers", type=int, default=D["workers"], help="processes for the trials (default 0: all cores)")
+    p.add_argument("--mu", type=_nonneg_float, help="simulate with this friction coefficient instead of the design's "
+                   "(a study: an oily part; 0 shows what the fingers' shape alone holds, as form closure claims)")
     p.add_argument("--use-scene", action="store_true",
                    help="run the folder's sim/scene.xml as it is (e.g. after editing it) instead of rebuilding it")
     p.add_argument("--strict", action="store_true", help="exit 11 unless the verdict is pass")

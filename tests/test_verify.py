@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -355,7 +356,6 @@ def test_a_part_that_does_not_stay_where_it_was_put_is_unstable_not_a_clash():
     """The part must rest where the design put it: one left 5 mm above the table falls before
     anything of the hand touches it, and the pick says so (``unstable``, how far it went) rather
     than blaming the fingers; on the table it stays within a fraction of a millimetre."""
-    from dataclasses import replace
 
     inp = box_grasp()
     still = _pick(inp, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
@@ -377,3 +377,28 @@ def test_a_fixture_holds_the_part_until_the_fingers_close_and_still_sees_a_clash
         hit = replace(box_grasp(), jaw_approach_mm=box_grasp().jaw_grasp_mm - 3.0, fixture=fixture)
         r = _pick(hit, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
         assert r.outcome == "clash", (fixture, r)
+
+
+def test_a_friction_study_drops_what_friction_alone_held():
+    """``gafd-cad verify --mu``: flat pads hold the box by friction only, so at the design's mu and a
+    grip well past the shake's 3 m g / (2 mu) it holds, and frictionless the same grip lets it fall;
+    the summary names the friction it ran with."""
+    from gafd_cad.verify.stage import VerifyOptions, verify
+
+    inp = box_grasp(mu=0.5)
+    force = 4 * inp.weight_n / (2 * inp.mu)
+    opts = VerifyOptions(trials=0, refine_trials=0, margins=False, grip_force_n=force, reuse=False, workers=1)
+    held = verify(inp, opts).summary
+    assert held["nominal"] == "success" and held["friction"] == {"mu": 0.5, "design_mu": 0.5, "source": "design"}
+    slick = verify(inp, replace(opts, friction=0.0, margins=True)).summary
+    assert slick["nominal"] in ("dropped", "not_lifted"), slick["nominal"]
+    assert slick["friction"]["mu"] == 0.0 and slick["friction"]["design_mu"] == 0.5
+    # a part the grip does not hold has no break-away margin (the ramps would push it about the table)
+    m = slick["margins"]
+    assert m["held"] is False and set(m["force_n"].values()) == {0.0} and set(m["torque_n_m"].values()) == {0.0}
+
+
+def test_verify_mu_is_checked(tmp_path):
+    out = tmp_path / "o"
+    one_line_error(run_cli("verify", out, "--mu", "-0.2"), 2, r"--mu: expected a number >= 0", out)
+    one_line_error(run_cli("verify", out, "--mu", "0", "--use-scene"), 2, r"--mu does not apply to --use-scene", out)

@@ -72,6 +72,9 @@ def lines(s: dict) -> list[str]:
         finite = [x for x in m["force_weights"].values() if x is not None]
         if finite:
             extra.append(f"weakest pull {min(finite):.1f} x the weight")
+    fr = s.get("friction") or {}
+    if fr.get("source", "design") != "design":
+        extra.append(f"friction {fr['mu']:g} (--mu; the design's is {fr['design_mu']:g})")
     if s.get("fixture"):
         extra.append("the part held in a fixture until the fingers closed (it does not rest as the design holds it)")
     if s["verdict"] == "inconclusive":

@@ -52,6 +52,9 @@ class VerifyOptions:
     margins: bool = True
     workers: int = 0
     reuse: bool = True  # results of the same model, pick and pose error kept from an earlier verify (memo)
+    #: None: the design's contact friction (materials.yaml, or its --mu); a number simulates the fingers with it instead (a
+    #: study: an oily part, or 0 for what the fingers' shape alone holds, which is what form closure claims)
+    friction: float | None = None
     settings: SimSettings = field(default_factory=SimSettings)
 
 
@@ -169,6 +172,10 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     t0 = time.perf_counter()
     from .handcheck import shake_force
 
+    design_mu = inp.mu
+    if opts.friction is not None:
+        inp = replace(inp, mu=float(opts.friction))
+
     hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
         min(max(inp.grip_force_min_n, inp.payload_force_n, hand or 0.0), inp.grip_force_max_n or float("inf"))
@@ -193,7 +200,9 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     workers = max(1, min(resolve_workers(opts.workers), len(errors)))
     ramps = []
     if opts.margins:
-        cap_f = 4 * inp.mu * force + 5 * inp.weight_n
+        # well past what friction holds (2 mu F), and past the grip force itself when friction is low: a part held
+        # by its shape (form closure) must be pushed hard enough to force the jaws open
+        cap_f = 4 * max(inp.mu, 0.25) * force + 5 * inp.weight_n
         cap_t = cap_f * inp.torque_length_mm * 1e-3
         for torque, cap in ((False, cap_f), (True, cap_t)):
             for axis in range(3):
@@ -247,7 +256,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         verdict = "inconclusive"
     else:
         verdict = "pass" if rate >= opts.min_success else "fail"
-    margins = _margins(ramps, breaks, inp) if ramps else None
+    margins = _margins(ramps, breaks, inp, nominal.outcome in ("success", "slipped")) if ramps else None
     frame = _frame(sc, spec, opts.settings, force)
     summary = {
         "engine": "MuJoCo", "version": mujoco.__version__, "settings": opts.settings.to_dict(),
@@ -255,6 +264,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "grip_force_payload_n": inp.payload_force_n, "grip_force_shake_n": hand,
         "grip_force_held_n": nominal.grip_force_n,
         "grip_force_spread": nominal.grip_force_spread,
+        "friction": {"mu": inp.mu, "design_mu": design_mu,
+                     "source": "design" if opts.friction is None else "gafd-cad verify --mu"},
         "pose_error": {"mm": _error_mm(opts, inp), "deg": opts.pose_error_deg, "seed": opts.seed},
         "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
         "min_success": opts.min_success, "nominal": nominal.outcome, "fixture": bool(spec.fixture),
@@ -320,13 +331,16 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None) -> dict
             "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers])}
 
 
-def _margins(ramps, breaks, inp) -> dict:
+def _margins(ramps, breaks, inp, held: bool = True) -> dict:
+    """The break-away figures; all 0 when the nominal pick did not hold the part (a ramp then pushes
+    a part lying on the table, or falling: what it measures is not the grip's)."""
     w = inp.weight_n
     L = inp.torque_length_mm * 1e-3
-    out = {"force_n": {}, "torque_n_m": {}, "force_weights": {}, "torque_weights": {}, "rule":
+    out = {"force_n": {}, "torque_n_m": {}, "force_weights": {}, "torque_weights": {}, "held": held, "rule":
            "ramped at the nominal pose after the hold until the part slips 1 mm or 2 deg; torques as multiples of "
-           "the weight times the torque length L of the grasp model"}
+           "the weight times the torque length L of the grasp model; 0 where the nominal pick did not hold the part"}
     for (u, torque, cap), b in zip(ramps, breaks):
+        b = b if held else 0.0
         axis = "xyz"[int(np.argmax(np.abs(u)))]
         key = ("+" if max(u) > 0 else "-") + axis
         v = None if not np.isfinite(b) else b
