@@ -340,7 +340,10 @@ def test_a_killed_run_leaves_no_worker(ball_run, tmp_path, sig):
         p.send_signal(getattr(signal, sig))
         p.wait(timeout=60)
         if sig == "SIGTERM":
-            assert time.monotonic() - t_sig < 6.0, "the verification ran on after SIGTERM"
+            # it stops within seconds; had it gone on with the 40 picks it would take 20 picks a worker
+            # (about 1.2 s each on the ball, quiet): the bound leaves room for a loaded CI machine, where one
+            # run took 6.5 s to stop
+            assert time.monotonic() - t_sig < 20.0, "the verification ran on after SIGTERM"
             assert p.returncode == 130, p.returncode
             assert {f.name: f.stat().st_mtime_ns for f in out.rglob("*") if f.is_file()} == before
         end = time.monotonic() + 10
