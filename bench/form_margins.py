@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from closure_form import locate  # a part in parts/ or the corpus, by name (the bench beside this one)
+
 ROOT = Path(__file__).resolve().parent.parent
-CORPUS = Path(os.environ.get("GAFD_CORPUS", ROOT.parent / "shared" / "corpus"))
 PARTS = ["octagon_bar.step", "build123d__M6-1x12-countersunk-screw.step", "rcll__gripper_adapter_block.STP",
          "trimesh__featuretype.STEP", "occt__screw.step"]
 RUNS = {"force": ["--closure", "force"], "form": ["--closure", "form"], "envelope": ["--method", "envelope"]}
@@ -32,12 +32,6 @@ RUNS = {"force": ["--closure", "force"], "form": ["--closure", "form"], "envelop
 DEFAULT_RUNS = ("force", "form")
 DIRS = ["+x", "-x", "+y", "-y", "+z", "-z"]
 
-
-def locate(name: str) -> Path:
-    for folder in (ROOT / "parts", CORPUS):
-        if (folder / name).is_file():
-            return folder / name
-    return Path(name)
 
 
 def design(part: Path, extra: list[str], out: Path, timeout: float) -> tuple[int, str, dict | None, float]:

@@ -12,27 +12,21 @@ set's p_fc and epsilon_p10.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
+from closure_form import locate  # a part in parts/ or the corpus, by name (the bench beside this one)
+
 from scipy.stats import kendalltau
 
 ROOT = Path(__file__).resolve().parent.parent
-CORPUS = Path(os.environ.get("GAFD_CORPUS", ROOT.parent / "shared" / "corpus"))
 PARTS = ["ping_pong_ball.step", "emergency_lamp_cap.step", "flange_hub.step", "occt__bug3883_xr2-ct-214_nut.stp",
          "occt__OCC2368.stp"]
 #: (samples, friction sigma, seed); the first is the default
 SETTINGS = [(25, 0.1, 0), (25, 0.1, 1), (25, 0.1, 2), (25, 0.1, 3), (100, 0.1, 0), (25, 0.0, 0), (25, 0.05, 0),
             (25, 0.2, 0), (100, 0.2, 0)]
 
-
-def locate(name: str) -> Path:
-    for folder in (ROOT / "parts", CORPUS):
-        if (folder / name).is_file():
-            return folder / name
-    return Path(name)
 
 
 def prepared(part: Path):
