@@ -137,7 +137,9 @@ def test_a_job_runs_downloads_survives_a_restart_and_paths_never_escape(tmp_path
 
 def test_a_crashed_or_overrun_job_says_why(tmp_path):
     data = tmp_path / "data"
-    srv = Server(data, "--job-timeout", "6")
+    # 20 s: long enough that the crashing job is still running when the test looks for its worker on a
+    # loaded machine (6 s was not, in CI at 69ddacb), far too short for the cap's 50 verified picks
+    srv = Server(data, "--job-timeout", "20")
     try:
         status, crash = srv.upload(BALL, "ball.step", trials="50")
         status, slow = srv.upload(CAP, "cap.step", grasp="internal", trials="50")
@@ -157,8 +159,8 @@ def test_a_crashed_or_overrun_job_says_why(tmp_path):
         os.kill(work[0], signal.SIGSEGV)
         job = srv.wait(crash["id"], timeout_s=60)
         assert job["state"] == "failed" and "crashed" in job["message"] and "SIGSEGV" in job["message"], job
-        job = srv.wait(slow["id"], timeout_s=90)
-        assert job["state"] == "failed" and "--job-timeout 6 s" in job["message"], job
+        job = srv.wait(slow["id"], timeout_s=120)
+        assert job["state"] == "failed" and "--job-timeout 20 s" in job["message"], job
         assert str(data) not in job["message"]
     finally:
         srv.stop()
