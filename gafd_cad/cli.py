@@ -70,7 +70,7 @@ def options_from(args: argparse.Namespace) -> Options:
         deflection_mm=args.deflection, solid=args.solid, top_k=args.top, budget=args.budget,
         kernel=Kernel(args.kernel), workers=args.workers, force=args.force, grasp_only=args.grasp_only,
         approach=args.approach, side_approach=args.side_approach, rest=args.rest,
-        table_height_mm=args.table_height, max_attempts=args.max_attempts, rank=args.rank, closure=args.closure,
+        table_height_mm=args.table_height, fixture=args.fixture, max_attempts=args.max_attempts, rank=args.rank, closure=args.closure,
         robust_sets=args.robust_sets, friction_sigma=args.friction_sigma, design=design,
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,

@@ -217,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "I-th most likely resting pose (1 when I is left out; report.json lists them)")
     d.add_argument("--table-height", type=float, metavar="MM",
                    help="the table plane's position along the approach axis (default: the part's lowest point)")
+    d.add_argument("--fixture", action="store_true", help="the part sits in a fixture or nest that keeps it still "
+                   "until the fingers close; the verification holds it there (default: free on the table)")
     d.add_argument("--family-sets", type=_positive_int, default=2, metavar="K",
                    help="several parts: each part's best K clash-free designs are combined into a shared pair (default 2)")
     d.add_argument("--family-placement", choices=("auto", "overlaid", "side-by-side"), default="auto",

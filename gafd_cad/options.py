@@ -65,6 +65,9 @@ class Options:
     #: most likely resting pose on a table, .arrange.rest)
     rest: str = "model"
     table_height_mm: float | None = None  # along the approach axis; default: the part's lowest point
+    #: the part sits in a fixture (a nest) that keeps it still until the fingers have closed on it;
+    #: the verification holds it there (default: free on the table)
+    fixture: bool = False
     max_attempts: int = 20
     #: the order the design loop tries the sets: "robust" (score under pose error, .design.robust_rank)
     #: or "epsilon" (the nominal Ferrari-Canny epsilon, the seed's)

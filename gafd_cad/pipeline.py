@@ -284,10 +284,8 @@ def _setup(opts: Options, arr: Arrangement) -> pose.Setup:
     if arr.mass_g / 1000.0 > arr.gripper.max_payload_kg:
         raise PayloadError(f"the part weighs {arr.mass_g / 1000:.3g} kg, more than the {arr.gripper.max_payload_kg:g} kg "
                            f"payload of the {arr.gripper.name}; choose a larger gripper")
-    # Setup.fixture stays off: the rest analysis calls the lamp cap's file pose unstable, yet it stays
-    # put in the simulation, where a fixture turned its passing picks into not-lifted ones
     return pose.default_setup(arr.cloud.mesh_nodes, approach_vector(opts, arr), opts.table_height_mm,
-                              arr.gripper.max_span_mm)
+                              arr.gripper.max_span_mm, fixture=opts.fixture)
 
 
 def approach_vector(opts: Options, arr: Arrangement) -> np.ndarray:

@@ -131,3 +131,32 @@ def test_a_bad_rest_is_one_line(tmp_path, value, pattern):
     cube = _part(tmp_path, "cube", build.box(np.zeros(3), np.full(3, 10.0)))
     out = tmp_path / "out"
     one_line_error(run_cli(cube, "--rest", value, "--no-verify", "-o", out), 2, pattern, out)
+
+
+def test_a_part_in_a_fixture_is_held_there_until_the_fingers_close(tmp_path):
+    """``--fixture``: the table 5 mm below a block that the design holds where the file has it. In the
+    fixture it is welded there until the fingers have closed, off-centre too, and every pick passes;
+    the hand-off records it, and the same design verified free lets the block fall those 5 mm first."""
+    import shutil
+
+    import yaml
+
+    block = _part(tmp_path, "block", build.box(np.zeros(3), np.array([40.0, 30.0, 15.0])))
+    low = float(load_part(block).bbox_mm[0][2]) - 5.0
+    out = tmp_path / "out"
+    r = run_cli(block, "--table-height", str(low), "--fixture", "--trials", "2", "--no-html", "-o", out)
+    assert r.returncode == 0, r.stderr
+    params = yaml.safe_load((out / "params.yaml").read_text())
+    assert params["pose"]["fixture"] is True
+    ver = json.loads((out / "verification.json").read_text())
+    assert ver["fixture"] is True and ver["successes"] == ver["trials"] == 2, ver["trial_results"]
+    assert all(t["alone_mm"] < 0.3 for t in ver["trial_results"])  # kept 5 mm above the table until gripped
+    assert "held in a fixture until the fingers closed (--fixture)" in r.stdout, r.stdout
+    free = tmp_path / "free"
+    shutil.copytree(out, free)
+    params["pose"]["fixture"] = False
+    (free / "params.yaml").write_text(yaml.safe_dump(params))
+    r = run_cli("verify", free, "--trials", "0")
+    ver = json.loads((free / "verification.json").read_text())
+    assert ver["fixture"] is False and ver["nominal"] == "unstable", (ver["nominal"], r.stdout)
+    assert 4.0 < ver["trial_results"][0]["alone_mm"] < 6.0 and "--fixture" in ver["inconclusive_reason"]

@@ -376,6 +376,9 @@ def test_a_fixture_holds_the_part_until_the_fingers_close_and_still_sees_a_clash
     inp = replace(box_grasp(), table_z_C=box_grasp().table_z_C + 5.0, fixture=True)
     held = _pick(inp, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))
     assert held.outcome == "success" and held.alone_mm < 0.3 and held.rise_mm > 95.0, held
+    # off-centre in the fixture, the coupled jaws meet one side first; let go, it is taken to the grip
+    off = _pick(inp, 5.0).run(0, trial.PoseError(1.5, -1.0, 3.0))
+    assert off.outcome == "success" and off.rise_mm > 95.0 and off.alone_mm < 0.3, off
     for fixture in (True, False):  # the fingers open 3 mm less than the part is wide: they land on it
         hit = replace(box_grasp(), jaw_approach_mm=box_grasp().jaw_grasp_mm - 3.0, fixture=fixture)
         r = _pick(hit, 5.0).run(0, trial.PoseError(0.0, 0.0, 0.0))

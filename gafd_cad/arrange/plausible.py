@@ -47,8 +47,8 @@ def warnings(arr: Arrangement, grasp: str, approach_from: np.ndarray | None, gri
             best = arr.rest_poses[0]
             out.append(f"the part does not rest in its file's orientation: on a table it lies in one of "
                        f"{len(arr.rest_poses)} pose(s), the likeliest {best.describe()}, none with the approach side "
-                       f"up; the design holds it as the file has it (in a fixture): use --rest stable for the part as "
-                       f"it lies")
+                       f"up; the design holds it as the file has it: use --rest stable for the part as it lies, or "
+                       f"--fixture if a fixture holds it so")
     cm, g = arr.contact, arr.gripper
     if cm.mu > rules.plausible_mu_max:
         source = "--mu" if cm.mu_source == "--mu" else f"the materials table ({cm.mu_source})"

@@ -78,11 +78,15 @@ def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str,
     vol, _ = topo.volume_props(local)
     check_step(p, vol)
     s = inside(tmp, f"{name}.stl")
-    build.write_stl(local, s, deflection=TOL.stl_deflection_mm)
-    ok, _ = stl_is_watertight(s)
-    if not ok:
-        raise OccError(f"{s.name} is not watertight")
-    return vol
+    # BRepMesh can leave a crack along a sliver face that the booleans left (0.0001 mm2 ones on the
+    # camera mount's finger): the mesh is made again finer, up to 8 times, before giving up
+    for k in range(4):
+        build.write_stl(local, s, deflection=TOL.stl_deflection_mm / 2 ** k)
+        ok, _ = stl_is_watertight(s)
+        if ok:
+            return vol
+    raise OccError(f"{s.name} is not watertight even meshed at {TOL.stl_deflection_mm / 8:g} mm (its STEP is "
+                   f"valid); report the part")
 
 
 def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = TOL.clash_volume_mm3) -> list[dict]:

@@ -59,7 +59,7 @@ class SimInputs:
     gripper_name: str = ""
     max_payload_kg: float = float("inf")  # the gripper's rated payload
     jaw_arc: tuple[float, float, float] | None = None  # a linkage's face path: (centre position, height, radius) mm
-    fixture: bool = False  # the part does not rest as held: a fixture keeps it still until the fingers close
+    fixture: bool = False  # --fixture: a fixture keeps the part still until the fingers close
 
     def jaw_range(self, jaw: int) -> tuple[float, float]:
         """The slide joint's range (mm): 0 at the grasp pose, positive towards the open end."""

@@ -76,7 +76,7 @@ def lines(s: dict) -> list[str]:
     if fr.get("source", "design") != "design":
         extra.append(f"friction {fr['mu']:g} (--mu; the design's is {fr['design_mu']:g})")
     if s.get("fixture"):
-        extra.append("the part held in a fixture until the fingers closed (it does not rest as the design holds it)")
+        extra.append("the part held in a fixture until the fingers closed (--fixture)")
     if s["verdict"] == "inconclusive":
         extra.append(s.get("inconclusive_reason", ""))
     if s.get("reused"):
@@ -145,8 +145,8 @@ def section(v) -> str:
     rate = f"{s['successes']}/{s['trials']} ({100 * s['success_rate']:.0f} %, Wilson 95 % lower bound " \
            f"{100 * s['wilson_lower_95']:.0f} %)"
     rows = [("verdict", f"<b>{s['verdict']}</b> (needs {100 * s['min_success']:.0f} %)"), ("picks held", rate),
-            ("part", "held in a fixture until the fingers closed, then let go (it does not rest on the table as "
-                     "the design holds it)" if s.get("fixture") else "free on the table"),
+            ("part", "held in a fixture until the fingers closed, then let go (--fixture)" if s.get("fixture")
+             else "free on the table"),
             ("pose error", f"+-{pe['mm']:g} mm in the table plane, +-{pe['deg']:g} deg about the approach, seed {pe['seed']}"),
             ("grip force", f"{s['grip_force_n']:.3g} N set (template minimum {s['grip_force_template_min_n']:.3g} N, payload "
                            f"check {s['grip_force_payload_n']:.3g} N" + (f", the shake by hand physics {s['grip_force_shake_n']:.3g} N"

@@ -54,8 +54,8 @@ class PickSpec:
     jaw_range_mm: tuple[float, float]
     approach_lift_mm: float
     com_C: tuple[float, float, float]
-    #: the design holds the part as the file has it, which it does not rest in: a fixture keeps it
-    #: still until the fingers have closed, then lets it go
+    #: the part sits in a fixture (--fixture): it keeps it still until the fingers have closed, then
+    #: lets it go
     fixture: bool = False
 
     @staticmethod

@@ -223,6 +223,8 @@ def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_
         for n, t, a in (("x", "slide", "1 0 0"), ("y", "slide", "0 1 0"), ("z", "slide", "0 0 1"),
                         ("rx", "hinge", "1 0 0"), ("ry", "hinge", "0 1 0"), ("rz", "hinge", "0 0 1")))
     r = s.solref
+    if inp.fixture:  # a weld to the world, switched on where each trial puts the part, off once the fingers close
+        equalities.append(f'<weld name="fixture" body1="world" body2="part" active="false" solref="{r[0]:g} 1"/>')
     xml = f"""<mujoco model="gafd-cad verification">
   <compiler angle="radian" autolimits="true"/>
   <size memory="{s.arena_mb}M"/>

@@ -241,8 +241,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     if nominal.outcome == "unstable":  # the fingers never met the part where it was designed to be
         why.append(f"the part does not rest on the table in the design's pose: at the nominal pose it moved "
                    f"{nominal.alone_mm:.0f} mm and turned {nominal.alone_deg:.0f} deg by itself before the hand "
-                   f"touched it (it rolls, topples or falls); design for a pose it rests in (--rest stable) or "
-                   f"hold it in a fixture")
+                   f"touched it (it rolls, topples or falls); design for a pose it rests in (--rest stable) or, "
+                   f"if a fixture holds it so, say it with --fixture")
     elif abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
         why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm)")
     if nominal.penetration_mm > MAX_PENETRATION_MM:

@@ -54,7 +54,9 @@ class Pick:
             if eq >= 0:
                 self.arc_q[k] = (model.jnt_qposadr[model.joint(f"jaw{k}_z").id], np.array(model.eq_data[eq][:5]))
         self.part_v = model.jnt_dofadr[jid["part"]]
-        self.hold: np.ndarray | None = None  # the part's pose, kept by the fixture until release_t
+        #: the fixture's weld (scene.build adds it with --fixture), -1 without one
+        self.fixture = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, "fixture") if inp.fixture else -1
+        self.hold: bool = False  # the fixture holds the part now
         self.release_t = 0.0
         self.part_b = model.body("part").id
         self.hand_b = model.body("hand").id
@@ -137,10 +139,15 @@ class Pick:
         d.ctrl[:] = self.q_a * MM
         d.qpos[self.hand_q] = [0.0, 0.0, self.lift0, 0.0, 0.0, 0.0]
         mj.mj_forward(m, d)
-        if self.inp.fixture:  # held where it was put until the fingers have closed on it
-            self.hold, self.release_t = d.qpos[self.part_q:self.part_q + 7].copy(), self._schedule()[2]
-        else:
-            self.hold = None
+        self.hold = self.fixture >= 0
+        if self.hold:  # welded where it was put until the fingers have closed on it, then let go before the
+            # closing's settle, so that the jaws (coupled, as a real gripper's) take an off-centre part
+            # from the fixture before the grip is judged
+            m.eq_data[self.fixture, 3:6] = d.qpos[self.part_q:self.part_q + 3]
+            m.eq_data[self.fixture, 6:10] = d.qpos[self.part_q + 3:self.part_q + 7]
+            self.release_t = self._schedule()[2] - self.s.close_settle_s
+        if self.fixture >= 0:
+            d.eq_active[self.fixture] = int(self.hold)
 
     def _rel(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.d
@@ -200,14 +207,18 @@ class Pick:
                     seen.add(1 if b in self.jaw1_geoms else 2)
         return seen == {1, 2}
 
-    def _hand_contact(self) -> float | None:
+    def _hand_contact(self) -> tuple[float, float] | None:
         """The deepest contact (mm) of anything but the table (a finger, a jaw, the housing) with
-        the part; None when nothing of the hand touches it."""
-        d, worst = self.d, None
-        for c in d.contact[:d.ncon]:
+        the part, and the normal force (N) of those contacts; None when nothing of the hand touches it."""
+        d, worst, f6 = self.d, None, np.zeros(6)
+        for i, c in enumerate(d.contact[:d.ncon]):
             for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
                 if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
-                    worst = max(worst or 0.0, -float(c.dist) / MM)
+                    depth, force = worst or (0.0, 0.0)
+                    if c.efc_address >= 0:
+                        self.mj.mj_contactForce(self.m, d, i, f6)
+                        force += abs(float(f6[0]))
+                    worst = (max(depth, -float(c.dist) / MM), force)
         return worst
 
     def _penetration(self) -> float:
@@ -232,9 +243,8 @@ class Pick:
             d.ctrl[:] = target[i]
             if force is not None:
                 d.xfrc_applied[self.part_b] = force(d.time)
-            if self.hold is not None and d.time < self.release_t:
-                d.qpos[self.part_q:self.part_q + 7] = self.hold
-                d.qvel[self.part_v:self.part_v + 6] = 0.0
+            if self.hold and d.time >= self.release_t:
+                d.eq_active[self.fixture], self.hold = 0, False
             mj.mj_step(m, d)
             if watch is not None and i % 4 == 0 and watch():
                 break
@@ -249,14 +259,14 @@ class Pick:
         start_p, start_R = d.xpos[self.part_b].copy(), d.xmat[self.part_b].reshape(3, 3).copy()
         first: list = []  # the part's pose when the hand first touched it
 
-        pushed = [0.0]  # in a fixture: the hand's deepest reach into the part on the way down
+        pushed = [0.0, 0.0]  # in a fixture: the hand's deepest reach into the part on the way down, its push
 
         def touched():
-            depth = self._hand_contact()
-            if not first and depth is not None:
+            hit = self._hand_contact()
+            if not first and hit is not None:
                 first.append((d.xpos[self.part_b].copy(), d.xmat[self.part_b].reshape(3, 3).copy()))
-            if self.hold is not None and depth is not None:
-                pushed[0] = max(pushed[0], depth)
+            if self.hold and hit is not None:
+                pushed[:] = max(pushed[0], hit[0]), max(pushed[1], hit[1])
             return False
 
         self.step_to(sched[0], traj, watch=touched)
@@ -269,7 +279,10 @@ class Pick:
         alone_mm = float(np.linalg.norm(alone_p - start_p)) / MM
         alone_deg = _angle(start_R.T @ alone_R)
         unstable = alone_mm > CLASH_MM or alone_deg > CLASH_DEG  # it did not stay where it was put
-        clash = not unstable and (moved > CLASH_MM or turned > CLASH_DEG or pushed[0] > FIXTURE_CLASH_MM)
+        # in a fixture the part cannot be pushed aside: the hand reaching into it, or pressing on it harder
+        # than its weight (which would have shoved a free part), is the clash
+        clash = not unstable and (moved > CLASH_MM or turned > CLASH_DEG or pushed[0] > FIXTURE_CLASH_MM
+                                  or pushed[1] > self.m.body_mass[self.part_b] * 9.81)
         self.step_to(sched[2], traj)
         # short of the contacts: still open (external), or not yet open enough (internal)
         shortfall = (1.0 if self.inp.grasp_type != GraspType.INTERNAL else -1.0) * float(np.mean(d.qpos[self.jaw_q])) / MM
