@@ -14,7 +14,10 @@ from conftest import CORPUS, corpus_files, run_cli
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(not corpus_files(), reason=f"no STEP corpus at {CORPUS} (set GAFD_CORPUS)")]
 
-DOCUMENTED = {0, 2, 3, 4, 5, 6, 7, 8, 9, 10}
+#: every corpus file is a usable solid, so a run on it designs or says why the grasp or the gripper
+#: cannot: exit 3 or 4 (an unreadable or unusable part) would be gafd-cad's fault here (the camera
+#: mount's exit 4, "finger_1.stl is not watertight", passed a looser set of codes unnoticed)
+REFUSALS = {6, 7, 8, 10}
 
 
 @pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
@@ -25,7 +28,7 @@ def test_corpus_file_gives_fingers_or_one_line_of_reason(path, tmp_path):
     out = tmp_path / "out"
     r = run_cli(path, "-o", out, "--no-verify")
     assert "Traceback" not in r.stderr
-    assert r.returncode in DOCUMENTED, r.stderr
+    assert r.returncode in {0} | REFUSALS, r.stderr
     if r.returncode != 0:
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not out.exists()
