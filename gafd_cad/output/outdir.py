@@ -8,9 +8,10 @@ looks finished.  Paths are confined to the folder.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
-import tempfile
+import secrets
 from pathlib import Path
 
 from ..errors import OutputError
@@ -65,13 +66,30 @@ class OutputFolder:
         parent = self.target.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
-            ACTIVE.add(self.tmp)
-            _announce(self.tmp)
+            self.tmp = self._make_tmp(parent)
         except OSError as e:
             raise OutputError(f"cannot create the output folder in {parent} ({e.strerror}); "
                               f"choose a writable folder with -o") from None
         return self.tmp
+
+    def _make_tmp(self, parent: Path) -> Path:
+        """The temporary folder, known (to ACTIVE and the supervisor) before it exists, so a
+        signal landing between its creation and the ``with`` body cannot leave it behind (an
+        exception in ``__enter__`` skips ``__exit__``)."""
+        for _ in range(100):
+            tmp = parent / f".{self.target.name}.partial-{os.getpid()}-{secrets.token_hex(4)}"
+            ACTIVE.add(tmp)
+            _announce(tmp)
+            try:
+                os.mkdir(tmp, 0o700)
+                return tmp
+            except FileExistsError:
+                ACTIVE.discard(tmp)
+            except BaseException:
+                ACTIVE.discard(tmp)
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise
+        raise FileExistsError(errno.EEXIST, "no free temporary name", str(parent))
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         assert self.tmp is not None
