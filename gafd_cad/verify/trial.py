@@ -139,15 +139,14 @@ class Pick:
         d.ctrl[:] = self.q_a * MM
         d.qpos[self.hand_q] = [0.0, 0.0, self.lift0, 0.0, 0.0, 0.0]
         mj.mj_forward(m, d)
-        self.hold = self.fixture >= 0
+        self.hold = self.fixture >= 0  # mj_resetData left the weld off
         if self.hold:  # welded where it was put until the fingers have closed on it, then let go before the
             # closing's settle, so that the jaws (coupled, as a real gripper's) take an off-centre part
             # from the fixture before the grip is judged
             m.eq_data[self.fixture, 3:6] = d.qpos[self.part_q:self.part_q + 3]
             m.eq_data[self.fixture, 6:10] = d.qpos[self.part_q + 3:self.part_q + 7]
+            d.eq_active[self.fixture] = 1
             self.release_t = self._schedule()[2] - self.s.close_settle_s
-        if self.fixture >= 0:
-            d.eq_active[self.fixture] = int(self.hold)
 
     def _rel(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.d
@@ -210,16 +209,16 @@ class Pick:
     def _hand_contact(self) -> tuple[float, float] | None:
         """The deepest contact (mm) of anything but the table (a finger, a jaw, the housing) with
         the part, and the normal force (N) of those contacts; None when nothing of the hand touches it."""
-        d, worst, f6 = self.d, None, np.zeros(6)
+        d, f6 = self.d, np.zeros(6)
+        hit, depth, force = False, 0.0, 0.0
         for i, c in enumerate(d.contact[:d.ncon]):
             for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
                 if a in self.part_geoms and b not in self.part_geoms and b not in self.table_geoms:
-                    depth, force = worst or (0.0, 0.0)
+                    hit, depth = True, max(depth, -float(c.dist) / MM)
                     if c.efc_address >= 0:
                         self.mj.mj_contactForce(self.m, d, i, f6)
                         force += abs(float(f6[0]))
-                    worst = (max(depth, -float(c.dist) / MM), force)
-        return worst
+        return (depth, force) if hit else None
 
     def _penetration(self) -> float:
         d = self.d
