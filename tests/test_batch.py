@@ -386,11 +386,16 @@ def test_inputs_folders_files_and_a_manifest_with_unique_folder_names(tmp_path):
         (tmp_path / sub).mkdir()
         shutil.copy(PARTS / "ping_pong_ball.step", tmp_path / sub / "ball.STEP")
     (tmp_path / "a" / "notes.txt").write_text("not a part")
-    (tmp_path / "m.csv").write_text("Part,Grasp,part material\na/ball.STEP,internal,pla\n")
+    (tmp_path / "m.csv").write_text("Part,Grasp,part material,rest,fixture\na/ball.STEP,internal,pla,,\n"
+                                    "b/ball.STEP,,,stable:2,Yes\n")
     jobs = collect([str(tmp_path / "a"), str(tmp_path / "b"), str(tmp_path / "m.csv")])
-    assert [j.name for j in jobs] == ["a__ball", "b__ball", "a__ball__2"]
+    assert [j.name for j in jobs] == ["a__ball", "b__ball", "a__ball__2", "b__ball__2"]
     assert jobs[2].path == tmp_path / "a" / "ball.STEP" and jobs[2].options == ("--grasp", "internal",
                                                                                  "--part-material", "pla")
+    assert jobs[3].options == ("--rest", "stable:2", "--fixture")  # a resting pose and a fixture, per part
+    (tmp_path / "bad.csv").write_text("part,fixture\na/ball.STEP,maybe\n")
+    with pytest.raises(UsageError, match=r"fixture 'maybe' on line 2; write yes or no"):
+        collect([str(tmp_path / "bad.csv")])
     assert jobs[2].argv(("--points", "60"), "onrobot_rg2") == [str(tmp_path / "a" / "ball.STEP"), "onrobot_rg2",
                                                               "--points", "60", "--grasp", "internal",
                                                               "--part-material", "pla"]

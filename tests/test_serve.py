@@ -213,3 +213,22 @@ def test_the_options_list_the_library(tmp_path):
         assert json.loads(json.dumps(opts)) == opts
     finally:
         srv.stop()
+
+
+def test_the_forms_rest_and_fixture_reach_the_run_and_a_bad_one_is_refused(tmp_path):
+    """The upload form's resting pose and fixture become the main command's --rest and --fixture
+    (parsed by its own parser); a resting pose not in the list is a 400, not a job."""
+    from gafd_cad.cliargs import build_parser
+    from gafd_cad.serve.app import BadUpload, options, settings_from
+    from gafd_cad.serve.jobs import Limits, job_argv
+    from gafd_cad.serve.store import Job
+
+    opts = options()
+    form = {"gripper": opts["default_gripper"], "rest": "stable:2", "fixture": "on", "trials": "5"}
+    s = settings_from(form, opts)
+    args = build_parser().parse_args(job_argv(Job("j1", 0.0, "p.step", s), tmp_path, Limits()))
+    assert args.rest == "stable:2" and args.fixture and args.trials == 5
+    plain = build_parser().parse_args(job_argv(Job("j2", 0.0, "p.step", settings_from({}, opts)), tmp_path, Limits()))
+    assert plain.rest == "model" and not plain.fixture  # the defaults: the file's pose, free on the table
+    with pytest.raises(BadUpload, match=r"rest 'upside down' is not one of model, stable"):
+        settings_from({**form, "rest": "upside down"}, opts)

@@ -23,7 +23,7 @@ OWNED = {"-o": "-o OUT is the batch's folder", "--out": "-o OUT is the batch's f
 
 EPILOG = """\
 INPUT: folders (searched for .step/.stp), STEP files, or a CSV manifest (columns: part, and any of gripper,
-grasp, approach, part_material, points; paths relative to the manifest). GRIPPER: a template name or a .yaml
+grasp, approach, part_material, points, rest, fixture (yes/no); paths relative to the manifest). GRIPPER: a template name or a .yaml
 file, for every part without its own. Every option of gafd-cad PART (--points, --no-verify, --trials ...)
 applies to each part.
 

@@ -13,7 +13,10 @@ from ..errors import InputError, UsageError
 STEP_SUFFIXES = {".step", ".stp"}
 #: manifest column -> the main command's option (``part`` is the file, required)
 COLUMNS = {"gripper": None, "grasp": "--grasp", "approach": "--approach", "part_material": "--part-material",
-           "points": "--points"}
+           "points": "--points", "rest": "--rest", "fixture": "--fixture"}
+#: manifest columns that switch an option on or off (yes / no) rather than give it a value
+SWITCHES = {"fixture"}
+_YES, _NO = {"yes", "y", "true", "1", "on", "x"}, {"no", "n", "false", "0", "off", ""}
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,13 @@ def _manifest(path: Path) -> list[PartJob]:
         part = part if part.is_absolute() else path.parent / part
         opts: list[str] = []
         for col, flag in COLUMNS.items():
-            if flag and row.get(col):
+            if col in SWITCHES:
+                v = row.get(col, "").lower()
+                if v not in _YES | _NO:
+                    raise UsageError(f"the manifest {path} has {col} {row[col]!r} on line {n}; write yes or no "
+                                     f"(or leave it empty)")
+                opts += [flag] if v in _YES else []
+            elif flag and row.get(col):
                 opts += [flag, row[col]]
         jobs.append(PartJob("", part, row.get("gripper") or None, tuple(opts)))
     return jobs

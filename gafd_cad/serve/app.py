@@ -33,6 +33,7 @@ from .store import FINAL, Job, Store, new_id, valid_id
 
 STATIC = Path(__file__).parent / "static"
 APPROACHES = ("above", "auto", "+x", "-x", "+y", "-y", "+z", "-z")
+RESTS = ("model", "stable", "stable:2", "stable:3")  #: the file's pose, or its 1st to 3rd most likely resting pose
 EXTRA_FILES = ("view.glb", "fingers.zip", "run.png")
 TYPES = {".step": "application/step", ".stl": "model/stl", ".glb": "model/gltf-binary", ".svg": "image/svg+xml",
          ".yaml": "text/plain; charset=utf-8", ".md": "text/plain; charset=utf-8", ".csv": "text/csv",
@@ -78,7 +79,7 @@ def options() -> dict:
                          "finger_material": g.default_finger_material})
     return {"grippers": grippers, "default_gripper": DEFAULT_GRIPPER, "materials": sorted(load_materials().materials),
             "default_part_material": DEFAULT_PART_MATERIAL, "grasps": [str(g) for g in GraspChoice],
-            "approaches": list(APPROACHES), "default_trials": DEFAULTS["trials"]}
+            "approaches": list(APPROACHES), "rests": list(RESTS), "default_trials": DEFAULTS["trials"]}
 
 
 def settings_from(form, opts: dict) -> dict:
@@ -94,6 +95,8 @@ def settings_from(form, opts: dict) -> dict:
          "part_material": choice("part_material", opts["materials"], opts["default_part_material"]),
          "finger_material": choice("finger_material", ["", *opts["materials"]], ""),
          "grasp": choice("grasp", opts["grasps"], "auto"), "approach": choice("approach", opts["approaches"], "above"),
+         "rest": choice("rest", opts["rests"], "model"),
+         "fixture": str(form.get("fixture", "off")).lower() in ("on", "true", "1", "yes"),
          "verify": str(form.get("verify", "on")).lower() in ("on", "true", "1", "yes")}
     for key, low, high, default in (("trials", 0, 500, opts["default_trials"]), ("solid", 0, 10000, 0)):
         text = str(form.get(key) or default).strip()

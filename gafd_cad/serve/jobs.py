@@ -48,6 +48,10 @@ def job_argv(job: Job, folder: Path, limits: Limits) -> list[str]:
         argv += ["--finger-material", s["finger_material"]]
     if s.get("solid"):
         argv += ["--solid", str(s["solid"])]
+    if s.get("rest", "model") != "model":
+        argv += ["--rest", s["rest"]]
+    if s.get("fixture"):
+        argv.append("--fixture")
     if not s.get("verify", True):
         argv.append("--no-verify")
     return argv

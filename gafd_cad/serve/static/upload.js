@@ -32,6 +32,7 @@ async function init() {
   fill($("finger_material"), opts.materials, null);
   fill($("grasp"), opts.grasps, "auto");
   fill($("approach"), opts.approaches, "above");
+  fill($("rest"), opts.rests, "model");
   $("trials").value = opts.default_trials;
   const lim = opts.limits;
   $("limits").textContent = `up to ${lim.max_upload_mb} MB` + (lim.max_faces ? `, ${lim.max_faces} faces` : "") +
@@ -46,6 +47,7 @@ $("upload").addEventListener("submit", async (ev) => {
   try {
     const data = new FormData($("upload"));
     data.set("verify", $("verify").checked ? "on" : "off");
+    data.set("fixture", $("fixture").checked ? "on" : "off");
     const r = await fetch("/api/jobs", { method: "POST", body: data });
     const body = await r.json().catch(() => ({ error: `the server answered ${r.status}` }));
     if (!r.ok) throw new Error(body.error || `the server answered ${r.status}`);
