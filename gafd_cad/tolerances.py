@@ -130,6 +130,12 @@ class DesignRules:
     rest_min_probability: float = 0.01
     #: ... and the file's orientation counts as a resting pose when its +Z is this close to one's up
     rest_match_deg: float = 5.0
+    #: the part's stroke shadow is cut from a fingertip by one boolean a prism: on a thread's
+    #: helical faces each cut leaves more faces for the next, and the cuts slow down without end
+    #: (an M6 thread: 1 s, 5 s, 11 s, 22 s, 38 s for the 13th to 16th of 84).  Past this the
+    #: tip's shadow is cut as one convex sweep of the part there instead (conservative: the tip
+    #: meets the thread's crests); the corpus's other parts cut theirs within 10 s (s)
+    shadow_budget_s: float = 30.0
 
 
 TOL = Tolerances()

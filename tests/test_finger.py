@@ -90,6 +90,39 @@ def test_shadow_past_a_torus_silhouette_is_approximated_and_says_so():
     assert vol == pytest.approx(expected, rel=1e-2) and vol >= expected - 1e-6
 
 
+def test_the_convex_sweep_covers_the_exact_shadow_and_the_part():
+    """The fallback when the exact prisms take too long (a thread): one convex sweep of the part's
+    piece at the tip.  On the sphere r = 10 past its silhouette it holds the part's piece and the
+    exact shadow, and on a convex part adds nothing but its margin (deflection + 0.01 mm a facet)."""
+    from gafd_cad.design.finger import tip_shadow_hull
+
+    sph = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    tip = tip_at((-R, 0, 0), 12.0, 6.0, 8.0, 8.0)
+    exact, _ = cut_by_shadow(tip, sph)
+    hulls = tip_shadow_hull(tip, sph)
+    assert len(hulls) == 1 and topo.is_valid(hulls[0])
+    cut = build.cut(build.cut(tip_block(tip), sph), hulls[0])
+    vol = topo.volume_props(cut)[0]
+    # what the block keeps: at most the exact cut's, and no less than it less a 0.03 mm skin over the
+    # silhouette's band (the cut's faces within the block are under 12 x 8 x 2 mm2)
+    assert exact - 0.03 * 12.0 * 8.0 * 2 <= vol <= exact + 1e-6, (vol, exact)
+
+
+def test_a_shadow_whose_prisms_run_long_is_cut_as_the_convex_sweep():
+    """Past the budget (0 s here) the tip is cut again with the convex sweep and the finger's
+    note says so; with no budget (a rebuild) the exact prisms always run."""
+    from gafd_cad.design import finger
+
+    sph = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    tip = tip_at((-R, 0, 0), 12.0, 6.0, 8.0, 8.0)
+    block = build.cut(tip_block(tip), sph)
+    fell_back, note = finger._cut_shadow(block, tip, 0, sph, 0.0)
+    exact, note_exact = finger._cut_shadow(block, tip, 0, sph, None)
+    assert note_exact == "" and "ran past 0 s in OpenCascade (0 of" in note and "convex sweep" in note
+    assert topo.is_valid(fell_back) and topo.volume_props(fell_back)[0] <= topo.volume_props(exact)[0] + 1e-6
+    assert build.common_volume(fell_back, sph) < 1e-6  # still nothing of the finger in the part
+
+
 def test_clearance_grows_the_imprint():
     """With --clearance the tip is cut by the part grown by that much (a hollow ball: its outer
     shell is offset, the void does not matter)."""

@@ -139,3 +139,18 @@ def test_set_aside_names_each_rule_in_rank_order():
                                                        ("GS-12", aside.ROBUST)]
     lines = aside.summary_lines(none, shown=2)
     assert len(lines) == 3 and lines[2] == "and 3 more (1 payload, 2 not tried; report.json set_aside lists them)"
+
+
+def test_a_fingertip_whose_shadow_outlasts_its_budget_gets_the_convex_sweep(ball, monkeypatch):
+    """A thread's exact shadow can take OpenCascade minutes a tip (each cut leaves more faces for the
+    next): past RULES.shadow_budget_s (0 s here) each tip is cut with the convex sweep instead, the
+    design says so in its notes, and its fingers still clear the part (the clash check)."""
+    arr, offered, setup, first = ball
+    monkeypatch.setattr(loop, "RULES", dataclasses.replace(loop.RULES, shadow_budget_s=0.0))
+    res = loop.run(arr, offered, setup, DesignOptions(), 3)
+    assert res.design is not None and res.design.grasp.id == first.grasp.id
+    swept = [n for n in res.design.notes if "convex sweep of the part there" in n]
+    assert len(swept) == len(first.fingers), res.design.notes  # one tip a finger
+    assert not any("convex sweep" in n for n in first.notes)  # the default budget: the exact shadow
+    for f in res.design.fingers:
+        assert topo.is_valid(f.solid) and build.common_volume(f.solid, res.design.part_C) < 1e-3

@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..kinds import GraspType, Verdict
-from ..tolerances import TOL, Tolerances
+from ..tolerances import RULES, TOL, Tolerances
 from . import clash, interface
 from .finger import Built, FingerParams, PlateParams, TipParams, grown
 from .finger import build as build_finger
@@ -165,7 +165,8 @@ def shared_fingers(members: list[Member], pls: list[Placement], clearance: float
         others = [grown(_part_C(m, _finger_shift(f0.jaw, pl)), clearance, tips)
                   for m, pl in zip(members[1:], pls[1:])]
         try:
-            out.append(build_finger(params, ref.part_C, grown(ref.part_C, clearance, tips), others))
+            out.append(build_finger(params, ref.part_C, grown(ref.part_C, clearance, tips), others,
+                                    shadow_budget_s=RULES.shadow_budget_s))
         except OCC_ERRORS as e:
             raise Infeasible(f"{members[0].name}: OpenCascade could not build the shared {f0.name} "
                              f"({str(e).strip()[:100]})") from None

@@ -141,29 +141,46 @@ def tip_block(tip: TipParams):
     return block
 
 
-def tip_shadow(tip: TipParams, tool):
-    """Prisms covering the part's shadow at the tip: block material behind the part, seen
-    along the stroke, would hook around an edge and drag through the part as the jaw opens."""
+def _tip_local(tip: TipParams, tool):
+    """The part's material in front of the tip's block (only: past its front face the part's
+    surface may turn away, a silhouette, and a face that folds back makes a self-overlapping
+    prism), and how far its shadow must reach."""
     from ..occ import build
 
     lo, hi = tip.box()
     x_back = tip.back_x() + tip.beta * 0.5
-    # the part's material in front of the block only: past its front face the part's surface
-    # may turn away (a silhouette), and a face that folds back makes a self-overlapping prism
     x_front = tip.front_x()
     loc_lo = np.array([min(x_front, x_back), lo[1] - 1.0, lo[2] - 1.0])
     loc_hi = np.array([max(x_front, x_back), hi[1] + 1.0, hi[2] + 1.0])
-    local = build.common(tool, build.box(loc_lo, loc_hi))
-    depth = float(loc_hi[0] - loc_lo[0]) + 2.0
-    from ..occ.shadow import shadow_prisms
+    return build.common(tool, build.box(loc_lo, loc_hi)), float(loc_hi[0] - loc_lo[0]) + 2.0
 
+
+def _stroke_dirs(tip: TipParams) -> list[np.ndarray]:
     if tip.stroke_dir is None:
-        return shadow_prisms(local, np.array([-tip.beta, 0.0, 0.0]), depth)
-    from ..occ.shadow import Shadow
+        return [np.array([-tip.beta, 0.0, 0.0])]
+    return [-np.array([x, 0.0, z]) for x, z in tip.stroke_dir]
 
-    parts = [shadow_prisms(local, -np.array([x, 0.0, z]), depth) for x, z in tip.stroke_dir]
+
+def tip_shadow(tip: TipParams, tool):
+    """Prisms covering the part's shadow at the tip: block material behind the part, seen
+    along the stroke, would hook around an edge and drag through the part as the jaw opens."""
+    from ..occ.shadow import Shadow, shadow_prisms
+
+    local, depth = _tip_local(tip, tool)
+    parts = [shadow_prisms(local, d, depth) for d in _stroke_dirs(tip)]
+    if len(parts) == 1:
+        return parts[0]
     worst = max(parts, key=lambda p: p.approximated)
     return Shadow(tuple(t for p in parts for t in p.tools), worst.faces, worst.approximated, worst.step_mm)
+
+
+def tip_shadow_hull(tip: TipParams, tool) -> list:
+    """The conservative shadow at the tip: one convex sweep of the part's piece there a stroke
+    direction (:func:`gafd_cad.occ.shadow.hull_sweep`)."""
+    from ..occ.shadow import hull_sweep
+
+    local, depth = _tip_local(tip, tool)
+    return [hull_sweep(local, d, depth) for d in _stroke_dirs(tip)]
 
 
 def cut_holes(solid, plate: PlateParams):
@@ -223,12 +240,14 @@ def grown(part_C, clearance: float, tips, whole: bool = True):
     return b.offset_near(part_C, lo, hi, clearance)
 
 
-def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
+def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_budget_s: float | None = None) -> Built:
     """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
     workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
     at the grasp pose; the piece that holds the plate is kept.  ``others``: a family's other
     workpieces, each placed where it sits against this finger in C (grown by the clearance
-    already), cut away with their shadows at every tip too."""
+    already), cut away with their shadows at every tip too.  ``shadow_budget_s``: a tip whose
+    exact shadow takes OpenCascade longer than this to cut gets the conservative one (the
+    design loop's; a rebuild of a finished design has none: it cuts the exact one)."""
     from ..occ import build as b
     from ..occ import topo
 
@@ -249,11 +268,9 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
     for j, tool_j in enumerate((tool, *others)):
         cut = b.cut(cut, tool_j)
         for i, tip in enumerate(params.tips):
-            shadow = tip_shadow(tip, tool_j)
-            for prism in shadow.tools:
-                cut = b.cut(cut, prism)
-            if shadow.note:
-                notes.append(f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {shadow.note}")
+            cut, note = _cut_shadow(cut, tip, i, tool_j, shadow_budget_s)
+            if note:
+                notes.append(f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {note}")
     pieces = topo.subshapes(cut, "solid")
     if not pieces:
         raise OccError(f"{params.name} lies inside the workpiece")
@@ -265,6 +282,34 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=()) -> Built:
         raise OccError(f"{params.name}: the workpiece cuts the fingertip off the body")
     # the plate's holes again: the body or a tip may have grown over them (or their counterbores)
     return Built(params, b.single_solid(cut_holes(keep, params.plate), params.name), tuple(notes))
+
+
+def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
+    """``solid`` without the part's stroke shadow at the tip, and the note on how it was cut.
+
+    The exact prisms, one cut each.  On a thread's helical faces every cut leaves more faces for
+    the next and they slow down without end (seconds, then minutes a cut), so past ``budget_s``
+    the shadow is cut again from ``solid`` as one convex sweep of the part's piece at the tip:
+    a few fast cuts, conservative (the tip then meets the thread's crests, not its valleys)."""
+    import time
+
+    from ..occ import build as b
+
+    t0 = time.perf_counter()
+    exact = tip_shadow(tip, tool)
+    cut = solid
+    for k, prism in enumerate(exact.tools):
+        if budget_s is not None and time.perf_counter() - t0 > budget_s:
+            break
+        cut = b.cut(cut, prism)
+    else:
+        return cut, exact.note
+    cut = solid
+    for hull in tip_shadow_hull(tip, tool):
+        cut = b.cut(cut, hull)
+    return cut, (f"its exact stroke shadow ran past {budget_s:g} s in OpenCascade ({k} of {len(exact.tools)} cuts: a "
+                 f"thread or a freeform face), so it was cut as the convex sweep of the part there (the tip meets the "
+                 f"part's outer envelope, not its hollows)")
 
 
 def _touches(solid, tip: TipParams) -> bool:

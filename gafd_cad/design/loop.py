@@ -21,7 +21,7 @@ from ..arrange import Arrangement
 from ..grasp.ranking import GraspCandidate
 from ..kinds import GraspType, Outcome, Verdict
 from ..options import DesignOptions
-from ..tolerances import TOL, Tolerances
+from ..tolerances import RULES, TOL, Tolerances
 from . import clash
 from .clip import PartMesh
 from .finger import Built
@@ -133,7 +133,7 @@ def _build(params, part_C, grown) -> Built:
     from ..occ import OCC_ERRORS
 
     try:
-        return build_finger(params, part_C, grown)
+        return build_finger(params, part_C, grown, shadow_budget_s=RULES.shadow_budget_s)
     except OCC_ERRORS as e:
         raise Infeasible(f"{params.name}: OpenCascade could not build it ({_first_line(e)})") from None
 

@@ -181,3 +181,36 @@ def _prism(face, d: np.ndarray, length: float) -> list | None:
             return None
         good.append(solid)
     return good
+
+
+#: the hull grows by this much more than the tessellation's deflection, so the hull of the
+#: mesh's vertices covers the exact surface (mm)
+HULL_MARGIN_MM = 0.01
+
+
+def hull_sweep(shape, direction: np.ndarray, length: float, deflection_mm: float = 0.02):
+    """One convex solid covering ``shape`` and its shadow along ``direction``: the convex hull of
+    the shape's tessellation and its copy moved ``length`` along ``direction`` (the sweep of a
+    convex solid along a line is the hull of its two ends), grown by a cube of half-side the
+    deflection plus a margin (the hull of the points plus its 8 corners holds every point within
+    that distance) so the exact surface stays inside.  A conservative shadow where the exact
+    prisms take too long: it also fills the part's own hollows (a thread's valleys) on that side."""
+    from scipy.spatial import ConvexHull
+
+    from .mesh import shape_mesh
+    from .polymesh import solid_from_triangles
+
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    V, _ = shape_mesh(shape, deflection_mm, 0.2)
+    P = np.vstack([V, V + d * float(length)])
+    P = P[ConvexHull(P).vertices]
+    cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    Q = (P[:, None, :] + cube[None] * (deflection_mm + HULL_MARGIN_MM)).reshape(-1, 3)
+    h = ConvexHull(Q)
+    tris = h.simplices.copy()
+    centre = Q[h.vertices].mean(axis=0)
+    for k, (a, b, c) in enumerate(tris):  # outward winding for every facet
+        if np.cross(Q[b] - Q[a], Q[c] - Q[a]) @ (Q[a] - centre) < 0:
+            tris[k] = (a, c, b)
+    return solid_from_triangles(Q, tris, tolerance=1e-5)
