@@ -99,3 +99,34 @@ def test_a_part_wider_than_the_stroke_is_refused():
     pose = place(P, N, GraspType.EXTERNAL, default_setup(V, np.array([0.0, 0, 1])))
     with pytest.raises(Infeasible, match=r"150.0 mm apart, wider than the 98.7 mm the fingers can span"):
         lay_out(pose, load_gripper("robotiq_2f85"), PartMesh(pose.to_C(V), F), np.array([150.0] * 3), DesignOptions())
+
+
+def test_a_stroke_too_short_names_the_figures_and_the_library_grippers_that_open_far_enough(cube):
+    """The refusal gives the opening a jaw needs against the stroke, and the templates whose jaws
+    travel that far (each checked against its own stroke)."""
+    import dataclasses
+    import re
+
+    from gafd_cad.arrange.gripper import available_grippers
+    from gafd_cad.design.pose import Infeasible
+
+    part, V, F = cube
+    g = load_gripper("robotiq_2f85")
+    short = dataclasses.replace(g, stroke_per_jaw_mm=3.6,
+                                jaw=dataclasses.replace(g.jaw, position_open_mm=g.jaw.position_closed_mm + 3.6))
+    P = np.array([[-10.0, 0, 10.0], [10.0, 0, 10.0]])
+    N = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    pose = place(P, N, GraspType.EXTERNAL, default_setup(V, np.array([0.0, 0, 1])))
+    with pytest.raises(Infeasible) as e:
+        lay_out(pose, short, PartMesh(pose.to_C(V), F, part_in_C(part.solid, pose)), part.size_mm,
+                DesignOptions(gap_mm=4.0))  # a 4 mm gap: the fingers must open 4.5 mm a jaw to pass the cube
+    m = re.search(r"the fingers need ([\d.]+) mm of opening a jaw to pass the part and ([\d.]+) mm to squeeze, "
+                  r"([\d.]+) mm against the jaw's stroke of 3.6 mm: the stroke is too short \(the library's grippers "
+                  r"that do: (.+)\)$", str(e.value))
+    assert m, str(e.value)
+    need = float(m.group(3))
+    assert need == pytest.approx(float(m.group(1)) + float(m.group(2)), abs=0.11) and need > 3.6
+    named = dict(re.findall(r"(\w+) \(([\d.]+) mm\)", m.group(4)))
+    everyone = {n: load_gripper(n).stroke_per_jaw_mm for n in available_grippers()}
+    assert named and set(named) == {n for n, s in everyone.items() if s >= need}
+    assert all(float(s) == pytest.approx(everyone[n]) for n, s in named.items())

@@ -203,8 +203,10 @@ def lay_out(pose: GraspPose, gripper: Gripper, mesh: PartMesh, part_size: np.nda
     s_lo, s_hi = jaw.position_closed_mm, jaw.position_open_mm
     rng = (s_lo + keep, s_hi - delta) if ext else (s_lo + delta, s_hi - keep)
     if rng[0] > rng[1]:
-        raise Infeasible(f"the fingers need {delta:.1f} mm of opening to pass the part and {keep:.1f} mm to "
-                         f"squeeze; the jaw's stroke of {gripper.stroke_per_jaw_mm:g} mm is too short")
+        need = delta + keep
+        raise Infeasible(f"the fingers need {delta:.1f} mm of opening a jaw to pass the part and {keep:.1f} mm to "
+                         f"squeeze, {need:.1f} mm against the jaw's stroke of {gripper.stroke_per_jaw_mm:g} mm: the "
+                         f"stroke is too short ({_strokes_text(need)})")
     offs = {k: attach_offset(gripper, p.sigma, p.x_v, t_b) for k, p in plans.items()}
     ideal = [p.sigma * (p.x_v - offs[k]) for k, p in plans.items()]
     s_g = float(np.clip(np.mean(ideal), *rng))
@@ -323,3 +325,23 @@ def _inner_reach(f: FingerParams, sigma: float, t_b: float) -> float:
     if f.body is not None:
         xs += [x + d for x, _ in f.body.path for d in (-t_b / 2, t_b / 2)]
     return float(min(sigma * x for x in xs))
+
+
+def _strokes_text(need_mm: float) -> str:
+    """The library's grippers whose jaws travel ``need_mm`` or more, for the stroke refusal."""
+    fits = [(n, st) for n, st in _library_strokes() if st >= need_mm]
+    if not fits:
+        return "no gripper of the library opens that far a jaw"
+    return "the library's grippers that do: " + ", ".join(f"{n} ({st:g} mm)" for n, st in fits)
+
+
+_STROKES: list = []
+
+
+def _library_strokes() -> list[tuple[str, float]]:
+    """(template name, stroke a jaw) of the library's grippers, read once."""
+    if not _STROKES:
+        from ..arrange.gripper import available_grippers, load_gripper
+
+        _STROKES.extend((n, load_gripper(n).stroke_per_jaw_mm) for n in available_grippers())
+    return _STROKES

@@ -87,7 +87,7 @@ class LoopResult:
 
 
 #: what to try when most attempts failed for one kind of reason
-_HINTS = (("stroke", "a gripper with a longer stroke"), ("long", "a gripper that allows longer fingers"),
+_HINTS = (("stroke", "a gripper with a longer stroke or another --approach"), ("long", "a gripper that allows longer fingers"),
           ("too narrow", "an external grasp (--grasp external) or a gripper with slimmer jaws"),
           ("closing axis", "another --approach"), ("table", "another --table-height or --approach"),
           ("route", "another --approach or gripper"),
