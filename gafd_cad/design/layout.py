@@ -331,7 +331,8 @@ def _strokes_text(need_mm: float) -> str:
     """The library's grippers whose jaws travel ``need_mm`` or more, for the stroke refusal."""
     fits = [(n, st) for n, st in _library_strokes() if st >= need_mm]
     if not fits:
-        return "no gripper of the library opens that far a jaw"
+        return "no template's jaws travel that far, but another gripper's jaws and fingers may need less: give the " \
+               "gripper as auto to try every template"
     return "the library's grippers that do: " + ", ".join(f"{n} ({st:g} mm)" for n, st in fits)
 
 
