@@ -73,6 +73,10 @@ def _start(d, srv, part: Path, grasp: str, shots: Path | None = None) -> str:
     _until(lambda: len(Select(d.find_element(By.ID, "gripper")).options) > 3, 30, "the gripper list")
     d.find_element(By.ID, "part").send_keys(str(part))
     Select(d.find_element(By.ID, "grasp")).select_by_value(grasp)
+    rest = Select(d.find_element(By.ID, "rest"))  # how the part lies, and the fixture: the file's pose, free, unless chosen
+    assert [o.get_attribute("value") for o in rest.options] == ["model", "stable", "stable:2", "stable:3"]
+    assert rest.first_selected_option.get_attribute("value") == "model"
+    assert not d.find_element(By.ID, "fixture").is_selected()
     trials = d.find_element(By.ID, "trials")
     trials.clear()
     trials.send_keys("2")
