@@ -4,6 +4,8 @@ where it cannot, the imprint's clearance, and a whole finger on a cube."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import cadquery as cq
 import numpy as np
 import pytest
@@ -116,9 +118,14 @@ def test_a_shadow_whose_prisms_run_long_is_cut_as_the_convex_sweep():
     sph = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
     tip = tip_at((-R, 0, 0), 12.0, 6.0, 8.0, 8.0)
     block = build.cut(tip_block(tip), sph)
-    fell_back, note = finger._cut_shadow(block, tip, 0, sph, 0.0)
-    exact, note_exact = finger._cut_shadow(block, tip, 0, sph, None)
-    assert note_exact == "" and "ran past 0 s in OpenCascade (0 of" in note and "convex sweep" in note
+    fell_back, note, hull = finger._cut_shadow(block, tip, 0, sph, 0.0)
+    exact, note_exact, exact_hull = finger._cut_shadow(block, tip, 0, sph, None)
+    assert note_exact == "" and not exact_hull and hull
+    assert "ran past 0 s in OpenCascade (0 of" in note and "convex sweep" in note
+    # a tip whose params say so (a rebuild of that design) gets the same sweep with no budget at all
+    again, note_again, _ = finger._cut_shadow(block, replace(tip, shadow="hull"), 0, sph, None)
+    assert "params say shadow: hull" in note_again
+    assert topo.volume_props(again)[0] == pytest.approx(topo.volume_props(fell_back)[0], rel=1e-9)
     assert topo.is_valid(fell_back) and topo.volume_props(fell_back)[0] <= topo.volume_props(exact)[0] + 1e-6
     assert build.common_volume(fell_back, sph) < 1e-6  # still nothing of the finger in the part
 

@@ -152,5 +152,13 @@ def test_a_fingertip_whose_shadow_outlasts_its_budget_gets_the_convex_sweep(ball
     swept = [n for n in res.design.notes if "convex sweep of the part there" in n]
     assert len(swept) == len(first.fingers), res.design.notes  # one tip a finger
     assert not any("convex sweep" in n for n in first.notes)  # the default budget: the exact shadow
+    from gafd_cad.design.finger import FingerParams
+    from gafd_cad.design.finger import build as build_finger
+
     for f in res.design.fingers:
         assert topo.is_valid(f.solid) and build.common_volume(f.solid, res.design.part_C) < 1e-3
+        # params.yaml records the sweep, so a rebuild (no budget) makes the same finger
+        again = FingerParams.from_dict(json.loads(json.dumps(f.params.to_dict())))
+        assert [t.shadow for t in again.tips] == ["hull"]
+        rebuilt = build_finger(again, res.design.part_C).solid
+        assert topo.volume_props(rebuilt)[0] == pytest.approx(topo.volume_props(f.solid)[0], rel=1e-9)

@@ -17,7 +17,7 @@ the workpiece in the same frame.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -43,6 +43,8 @@ class TipParams:
     stroke_dir: list | None = None  # [[x, z], ...] unit directions the tip leaves the grasp along, spanning a
     #                                 linkage's arc (its tangent at the grasp to its chord); None: beta x
     part: int = 0  # the workpiece of a family this tip holds (0: the run's one part, or the family's first)
+    shadow: str = "exact"  # hull: its stroke shadow is cut as one convex sweep of the part (the exact prisms
+    #                        ran past the design loop's time budget, RULES.shadow_budget_s)
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         c = np.asarray(self.contact, dtype=float)
@@ -265,12 +267,16 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
         tool = part_grown_C if part_grown_C is not None else grown(part_C, clearance, params.tips, whole=False)
     cut = solid
     notes = []
+    tips = list(params.tips)
     for j, tool_j in enumerate((tool, *others)):
         cut = b.cut(cut, tool_j)
-        for i, tip in enumerate(params.tips):
-            cut, note = _cut_shadow(cut, tip, i, tool_j, shadow_budget_s)
+        for i, tip in enumerate(tips):
+            cut, note, hull = _cut_shadow(cut, tip, i, tool_j, shadow_budget_s)
+            if hull and tip.shadow != "hull":  # recorded, so that a rebuild cuts the same shadow
+                tips[i] = replace(tip, shadow="hull")
             if note:
                 notes.append(f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {note}")
+    params = replace(params, tips=tips) if tips != list(params.tips) else params
     pieces = topo.subshapes(cut, "solid")
     if not pieces:
         raise OccError(f"{params.name} lies inside the workpiece")
@@ -285,7 +291,8 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
 
 
 def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
-    """``solid`` without the part's stroke shadow at the tip, and the note on how it was cut.
+    """``solid`` without the part's stroke shadow at the tip, the note on how it was cut, and
+    whether that was the convex sweep (a tip whose params say ``shadow: hull`` gets it directly).
 
     The exact prisms, one cut each.  On a thread's helical faces every cut leaves more faces for
     the next and they slow down without end (seconds, then minutes a cut), so past ``budget_s``
@@ -295,21 +302,24 @@ def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
 
     from ..occ import build as b
 
-    t0 = time.perf_counter()
-    exact = tip_shadow(tip, tool)
-    cut = solid
-    for k, prism in enumerate(exact.tools):
-        if budget_s is not None and time.perf_counter() - t0 > budget_s:
-            break
-        cut = b.cut(cut, prism)
-    else:
-        return cut, exact.note
+    why = "its params say shadow: hull"
+    if tip.shadow != "hull":
+        t0 = time.perf_counter()
+        exact = tip_shadow(tip, tool)
+        cut = solid
+        for k, prism in enumerate(exact.tools):
+            if budget_s is not None and time.perf_counter() - t0 > budget_s:
+                break
+            cut = b.cut(cut, prism)
+        else:
+            return cut, exact.note, False
+        why = f"its exact stroke shadow ran past {budget_s:g} s in OpenCascade ({k} of {len(exact.tools)} cuts: a " \
+              f"thread or a freeform face)"
     cut = solid
     for hull in tip_shadow_hull(tip, tool):
         cut = b.cut(cut, hull)
-    return cut, (f"its exact stroke shadow ran past {budget_s:g} s in OpenCascade ({k} of {len(exact.tools)} cuts: a "
-                 f"thread or a freeform face), so it was cut as the convex sweep of the part there (the tip meets the "
-                 f"part's outer envelope, not its hollows)")
+    return cut, f"{why}, so it was cut as the convex sweep of the part there (the tip meets the part's outer " \
+                f"envelope, not its hollows)", True
 
 
 def _touches(solid, tip: TipParams) -> bool:
