@@ -10,6 +10,7 @@ raises :class:`~.pose.Infeasible` with the reason when no layout exists.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -336,13 +337,9 @@ def _strokes_text(need_mm: float) -> str:
     return "the library's grippers that do: " + ", ".join(f"{n} ({st:g} mm)" for n, st in fits)
 
 
-_STROKES: list = []
-
-
-def _library_strokes() -> list[tuple[str, float]]:
+@lru_cache(maxsize=1)
+def _library_strokes() -> tuple[tuple[str, float], ...]:
     """(template name, stroke a jaw) of the library's grippers, read once."""
-    if not _STROKES:
-        from ..arrange.gripper import available_grippers, load_gripper
+    from ..arrange.gripper import available_grippers, load_gripper
 
-        _STROKES.extend((n, load_gripper(n).stroke_per_jaw_mm) for n in available_grippers())
-    return _STROKES
+    return tuple((n, load_gripper(n).stroke_per_jaw_mm) for n in available_grippers())

@@ -209,8 +209,7 @@ def hull_sweep(shape, direction: np.ndarray, length: float, deflection_mm: float
     Q = (P[:, None, :] + cube[None] * (deflection_mm + HULL_MARGIN_MM)).reshape(-1, 3)
     h = ConvexHull(Q)
     tris = h.simplices.copy()
-    centre = Q[h.vertices].mean(axis=0)
-    for k, (a, b, c) in enumerate(tris):  # outward winding for every facet
-        if np.cross(Q[b] - Q[a], Q[c] - Q[a]) @ (Q[a] - centre) < 0:
-            tris[k] = (a, c, b)
+    n = np.cross(Q[tris[:, 1]] - Q[tris[:, 0]], Q[tris[:, 2]] - Q[tris[:, 0]])
+    inward = np.einsum("ij,ij->i", n, h.equations[:, :3]) < 0  # against qhull's outward normal
+    tris[inward] = tris[inward][:, [0, 2, 1]]
     return solid_from_triangles(Q, tris, tolerance=1e-5)

@@ -90,14 +90,16 @@ def settings_from(form, opts: dict) -> dict:
             raise BadUpload(f"{key.replace('_', ' ')} {v!r} is not one of {', '.join(map(str, allowed))}", 400)
         return v
 
+    def checked(key, default) -> bool:
+        return str(form.get(key, default)).lower() in ("on", "true", "1", "yes")
+
     names = [g["name"] for g in opts["grippers"]]
     s = {"gripper": choice("gripper", [*names, "upload"], opts["default_gripper"]),
          "part_material": choice("part_material", opts["materials"], opts["default_part_material"]),
          "finger_material": choice("finger_material", ["", *opts["materials"]], ""),
          "grasp": choice("grasp", opts["grasps"], "auto"), "approach": choice("approach", opts["approaches"], "above"),
          "rest": choice("rest", opts["rests"], "model"),
-         "fixture": str(form.get("fixture", "off")).lower() in ("on", "true", "1", "yes"),
-         "verify": str(form.get("verify", "on")).lower() in ("on", "true", "1", "yes")}
+         "fixture": checked("fixture", "off"), "verify": checked("verify", "on")}
     for key, low, high, default in (("trials", 0, 500, opts["default_trials"]), ("solid", 0, 10000, 0)):
         text = str(form.get(key) or default).strip()
         if not text.isdigit() or not low <= int(text) <= high:
