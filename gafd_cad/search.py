@@ -211,7 +211,11 @@ def _spanning(opts: Options, dirs, arr) -> str | None:
 def _failure_lines(opts: Options, tried: list[Tried], spanning: str | None = None,
                    at_rest: bool = True) -> list[str]:
     lines = [f"no design from any of the {len(tried)} run(s) tried:"]
-    lines += [f"  {t.gripper}, approach {t.label}: {t.reason}" for t in tried]
+    from .design.layout import TRY_AUTO
+
+    # every template was tried: a refusal's hint to try them all says nothing
+    lines += [f"  {t.gripper}, approach {t.label}: "
+              + (t.reason.replace(TRY_AUTO, "") if opts.gripper == "auto" else t.reason) for t in tried]
     if spanning:
         lines.append(f"  {spanning}")
     hints = []

@@ -130,3 +130,28 @@ def test_a_stroke_too_short_names_the_figures_and_the_library_grippers_that_open
     everyone = {n: load_gripper(n).stroke_per_jaw_mm for n in available_grippers()}
     assert named and set(named) == {n for n, s in everyone.items() if s >= need}
     assert all(float(s) == pytest.approx(everyone[n]) for n, s in named.items())
+
+
+def test_a_stroke_no_template_has_hints_the_gripper_auto_but_not_in_a_run_that_tried_them_all(cube):
+    """A gap wider than any template's stroke: the refusal says no template travels that far and
+    to try the gripper auto; the search's failure lines (gripper auto) leave that hint out."""
+    from pathlib import Path
+
+    from gafd_cad.design.layout import TRY_AUTO
+    from gafd_cad.options import Options
+    from gafd_cad.search import Tried, _failure_lines
+
+    part, V, F = cube
+    P = np.array([[-10.0, 0, 10.0], [10.0, 0, 10.0]])
+    N = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    pose = place(P, N, GraspType.EXTERNAL, default_setup(V, np.array([0.0, 0, 1]), table_height_mm=-200.0))  # clear of the gap
+    with pytest.raises(Infeasible) as e:
+        lay_out(pose, load_gripper("robotiq_2f140"), PartMesh(pose.to_C(V), F, part_in_C(part.solid, pose)),
+                part.size_mm, DesignOptions(gap_mm=75.0))  # 75 mm a jaw: more than the library's longest stroke, 70
+    reason = str(e.value)
+    assert "no template's jaws travel that far" in reason and reason.endswith(TRY_AUTO + ")"), reason
+    tried = [Tried("robotiq_2f140", "above", "above (+Z)", 6, reason)]
+    named = _failure_lines(Options(part=Path("cube.step"), gripper="robotiq_2f140"), tried)
+    every = _failure_lines(Options(part=Path("cube.step"), gripper="auto"), tried)
+    assert TRY_AUTO in named[1] and "auto" not in every[1]
+    assert every[1].endswith("no template's jaws travel that far, but another gripper's jaws and fingers may need less)")

@@ -163,12 +163,13 @@ def _stroke_dirs(tip: TipParams) -> list[np.ndarray]:
     return [-np.array([x, 0.0, z]) for x, z in tip.stroke_dir]
 
 
-def tip_shadow(tip: TipParams, tool):
+def tip_shadow(tip: TipParams, tool, local: tuple | None = None):
     """Prisms covering the part's shadow at the tip: block material behind the part, seen
-    along the stroke, would hook around an edge and drag through the part as the jaw opens."""
+    along the stroke, would hook around an edge and drag through the part as the jaw opens.
+    ``local``: the part's piece at the tip and its depth (:func:`_tip_local`) when made already."""
     from ..occ.shadow import Shadow, shadow_prisms
 
-    local, depth = _tip_local(tip, tool)
+    local, depth = local or _tip_local(tip, tool)
     parts = [shadow_prisms(local, d, depth) for d in _stroke_dirs(tip)]
     if len(parts) == 1:
         return parts[0]
@@ -176,12 +177,12 @@ def tip_shadow(tip: TipParams, tool):
     return Shadow(tuple(t for p in parts for t in p.tools), worst.faces, worst.approximated, worst.step_mm)
 
 
-def tip_shadow_hull(tip: TipParams, tool) -> list:
+def tip_shadow_hull(tip: TipParams, tool, local: tuple | None = None) -> list:
     """The conservative shadow at the tip: one convex sweep of the part's piece there a stroke
-    direction (:func:`gafd_cad.occ.shadow.hull_sweep`)."""
+    direction (:func:`gafd_cad.occ.shadow.hull_sweep`); ``local`` as for :func:`tip_shadow`."""
     from ..occ.shadow import hull_sweep
 
-    local, depth = _tip_local(tip, tool)
+    local, depth = local or _tip_local(tip, tool)
     return [hull_sweep(local, d, depth) for d in _stroke_dirs(tip)]
 
 
@@ -248,8 +249,9 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
     at the grasp pose; the piece that holds the plate is kept.  ``others``: a family's other
     workpieces, each placed where it sits against this finger in C (grown by the clearance
     already), cut away with their shadows at every tip too.  ``shadow_budget_s``: a tip whose
-    exact shadow takes OpenCascade longer than this to cut gets the conservative one (the
-    design loop's; a rebuild of a finished design has none: it cuts the exact one)."""
+    exact shadow takes OpenCascade longer than this to cut gets the conservative one and says so
+    in its params (``shadow: hull``); a rebuild of a finished design has no budget: it cuts the
+    shadow its params name, so it makes the same solid the design loop did."""
     from ..occ import build as b
     from ..occ import topo
 
@@ -303,9 +305,10 @@ def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
     from ..occ import build as b
 
     why = "its params say shadow: hull"
+    local = _tip_local(tip, tool)  # the part's piece at the tip, for either shadow
     if tip.shadow != "hull":
         t0 = time.perf_counter()
-        exact = tip_shadow(tip, tool)
+        exact = tip_shadow(tip, tool, local)
         cut = solid
         for k, prism in enumerate(exact.tools):
             if budget_s is not None and time.perf_counter() - t0 > budget_s:
@@ -316,7 +319,7 @@ def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
         why = f"its exact stroke shadow ran past {budget_s:g} s in OpenCascade ({k} of {len(exact.tools)} cuts: a " \
               f"thread or a freeform face)"
     cut = solid
-    for hull in tip_shadow_hull(tip, tool):
+    for hull in tip_shadow_hull(tip, tool, local):
         cut = b.cut(cut, hull)
     return cut, f"{why}, so it was cut as the convex sweep of the part there (the tip meets the part's outer " \
                 f"envelope, not its hollows)", True

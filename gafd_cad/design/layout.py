@@ -328,12 +328,14 @@ def _inner_reach(f: FingerParams, sigma: float, t_b: float) -> float:
     return float(min(sigma * x for x in xs))
 
 
+TRY_AUTO = ": give the gripper as auto to try every template"  # left out of the refusal when that is the run
+
+
 def _strokes_text(need_mm: float) -> str:
     """The library's grippers whose jaws travel ``need_mm`` or more, for the stroke refusal."""
     fits = [(n, st) for n, st in _library_strokes() if st >= need_mm]
     if not fits:
-        return "no template's jaws travel that far, but another gripper's jaws and fingers may need less: give the " \
-               "gripper as auto to try every template"
+        return "no template's jaws travel that far, but another gripper's jaws and fingers may need less" + TRY_AUTO
     return "the library's grippers that do: " + ", ".join(f"{n} ({st:g} mm)" for n, st in fits)
 
 
