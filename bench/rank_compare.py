@@ -5,6 +5,7 @@ design the same set the second verification comes from the cache (the same finge
 picks).
 
     python bench/rank_compare.py [--trials 20] [--timeout 900] [-o bench/results/rank_compare] [PART ...]
+    python bench/rank_compare.py --options "--rest stable" PART ...     # the parts as they rest on a table
 
 Writes a CSV and a Markdown table: per part and ranking, the designed set, its robust figures, the
 centre of mass's distance from its contact line, the grip force simulated, the verified successes
@@ -17,6 +18,7 @@ import argparse
 import csv
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -29,8 +31,8 @@ FIELDS = ["part", "rank", "exit", "seconds", "grasp", "epsilon", "p_fc", "epsilo
           "com_to_axis_mm", "grip_force_n", "successes", "trials", "rate", "verdict", "line"]
 
 
-def run(part: Path, rank: str, out: Path, trials: int, timeout: float) -> dict:
-    cmd = [sys.executable, "-m", "gafd_cad", str(part), "-o", str(out), "--no-html", "-q", "--rank", rank,
+def run(part: Path, rank: str, out: Path, trials: int, timeout: float, extra: tuple[str, ...] = ()) -> dict:
+    cmd = [sys.executable, "-m", "gafd_cad", str(part), *extra, "-o", str(out), "--no-html", "-q", "--rank", rank,
            "--trials", str(trials), "--timeout", str(timeout)]
     t = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -57,7 +59,8 @@ def write(rows: list[dict], a) -> None:
     by = {}
     for r in rows:
         by.setdefault(r["part"], {})[r["rank"]] = r
-    lines = [f"`python bench/rank_compare.py --trials {a.trials} --timeout {a.timeout:g}` (each design verified "
+    opts = f" --options \"{a.options}\"" if a.options else ""
+    lines = [f"`python bench/rank_compare.py --trials {a.trials} --timeout {a.timeout:g}{opts}` (each design verified "
              f"under the default +-2 mm / +-5 deg; grip force: the template's minimum, the payload check's or what the "
              f"shake needs by hand physics, whichever is most)", "",
              "| part | rank | exit | s | set | p_fc | eps p10 | torque share | COM-line mm | grip N | held | verdict |",
@@ -99,14 +102,17 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("-o", "--out", type=Path, default=ROOT / "bench" / "results" / "rank_compare")
+    ap.add_argument("--options", default="", help="more gafd-cad arguments for every run, right after the part "
+                                                  "(a gripper, --rest stable, --approach auto ...)")
     a = ap.parse_args(argv)
+    extra = tuple(shlex.split(a.options))
     parts = a.parts or ((sorted(p for p in CORPUS.glob("*") if p.suffix.lower() in (".step", ".stp"))
                          if CORPUS.is_dir() else []) + sorted((ROOT / "parts").glob("*.step")))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for part in parts:
             for rank in ("epsilon", "robust"):
-                row = run(part, rank, Path(tmp) / f"{part.stem}-{rank}", a.trials, a.timeout)
+                row = run(part, rank, Path(tmp) / f"{part.stem}-{rank}", a.trials, a.timeout, extra)
                 rows.append(row)
                 print(f"{part.name:45s} {rank:8s} exit {row['exit']:2d} {row['seconds']:6.1f} s  "
                       + (f"{row['grasp']} p_fc {row['p_fc']:.2f} share {row['torque_share']:.2f} "

@@ -99,6 +99,24 @@ def common(a, b, fuzzy: float = TOL.boolean_fuzzy_mm) -> TopoDS_Shape:
     return _boolean(BRepAlgoAPI_Common(), a, b, "common", fuzzy)
 
 
+def cut_checked(a, b, what: str) -> TopoDS_Shape:
+    """``a`` minus ``b``, checked: no solid of it inside out, and with the common part the whole
+    of ``a``'s volume.  A fuzzy cut whose tool shares faces with ``a`` has been seen to remove
+    nothing and return the material it should have removed as two more solids, the tool's box
+    and an inside-out rest (negative volume), its common part empty: valid solids, wrong
+    result.  Such a cut is done again exactly (no fuzzy value)."""
+    total = topo.volume_props(a)[0]
+    tol = 1e-5 * max(abs(total), 1.0) + 1e-3
+    for fuzzy in (TOL.boolean_fuzzy_mm, 0.0):
+        out = cut(a, b, fuzzy)
+        vols = [topo.volume_props(s)[0] for s in topo.subshapes(out, "solid")]
+        vols += [topo.volume_props(s)[0] for s in topo.subshapes(common(a, b, fuzzy), "solid")]
+        if min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= tol:
+            return out
+    raise OccError(f"boolean cut of {what}: OpenCascade's result and its common part make {sum(vols):.3f} mm^3 "
+                   f"of {total:.3f} mm^3")
+
+
 def common_volume(a, b) -> float:
     """Volume (mm^3) of the intersection of two solids: the exact interference."""
     shape = common(a, b)

@@ -97,7 +97,8 @@ def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm:
         if cells:
             regions.append((np.minimum(lo, hi) - 1.0, np.maximum(lo, hi) + 1.0))
             continue
-        rest = build.cut(rest, build.box(lo - np.array([0, 1e-3, 1e-3]), hi + np.array([0, 1e-3, 1e-3])))
+        rest = build.cut_checked(rest, build.box(lo - np.array([0, 1e-3, 1e-3]), hi + np.array([0, 1e-3, 1e-3])),
+                                 f"{name}'s tip region out of its collision cells")
     pieces, rest_err = octree_pieces(rest, regions, error_mm, coarse_error_mm)
     if cells:  # the error where the part meets the finger: the tips' cells
         tip_cells = [P for P in pieces if any(_overlaps(P, r) for r in regions)]
@@ -297,6 +298,9 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
         parts = build.split_by_planes(piece, planes)
     except OCC_ERRORS:
         parts = None
+    if parts is not None and not _whole(piece, parts):
+        log.info("the splitter's pieces do not make up the cell's solid; cut with each child box instead")
+        parts = None
     if parts is not None:
         above = [np.asarray(topo.volume_props(q)[1]) > mid for q in parts]
         return [(q, np.where(split & up, mid, lo), np.where(split & ~up, mid, hi)) for q, up in zip(parts, above)]
@@ -306,6 +310,16 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
         clo, chi = np.where(split & up, mid, lo), np.where(split & ~up, mid, hi)
         out += [(q, clo, chi) for q in topo.subshapes(build.common(piece, build.box(clo, chi)), "solid")]
     return out
+
+
+def _whole(piece, parts) -> bool:
+    """The splitter's solids make up ``piece``: none inside out, their volumes its own (see
+    :func:`gafd_cad.occ.build.cut_checked` for the wrong booleans this catches)."""
+    from ..occ import topo
+
+    vols = [topo.volume_props(q)[0] for q in parts]
+    total = topo.volume_props(piece)[0]
+    return min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= 1e-5 * max(abs(total), 1.0) + 1e-4
 
 
 # --------------------------------------------------------------------------- cache
