@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = Path(os.environ.get("GAFD_CORPUS", ROOT.parent / "shared" / "corpus"))
 FIELDS = ["part", "rank", "exit", "seconds", "grasp", "epsilon", "p_fc", "epsilon_p10", "torque_share",
-          "com_to_axis_mm", "grip_force_n", "successes", "trials", "rate", "verdict", "line"]
+          "com_to_axis_mm", "grip_force_n", "successes", "trials", "rate", "verdict", "why", "line"]
 
 
 def run(part: Path, rank: str, out: Path, trials: int, timeout: float, extra: tuple[str, ...] = ()) -> dict:
@@ -46,7 +46,7 @@ def run(part: Path, rank: str, out: Path, trials: int, timeout: float, extra: tu
     row.update(grasp=d["grasp_id"], epsilon=round(d["epsilon"], 6), p_fc=rb["p_fc"], epsilon_p10=round(rb["epsilon_p10"], 6),
                torque_share=rb.get("torque_share"), com_to_axis_mm=rep["payload"].get("com_to_axis_mm"),
                grip_force_n=round(v.get("grip_force_n", 0.0), 2), successes=v.get("successes"), trials=v.get("trials"),
-               rate=v.get("success_rate"), verdict=v.get("verdict"))
+               rate=v.get("success_rate"), verdict=v.get("verdict"), why=v.get("inconclusive_reason") or "")
     return row
 
 
@@ -69,7 +69,8 @@ def write(rows: list[dict], a) -> None:
         if r["exit"] == 0:
             lines.append(f"| {r['part']} | {r['rank']} | 0 | {r['seconds']} | {r['grasp']} | {r['p_fc']:.2f} | "
                          f"{r['epsilon_p10']:.4g} | {r['torque_share']:.2f} | {r['com_to_axis_mm']:.1f} | "
-                         f"{r['grip_force_n']:g} | {r['successes']}/{r['trials']} | {r['verdict']} |")
+                         f"{r['grip_force_n']:g} | {r['successes']}/{r['trials']} | {r['verdict']}"
+                         + (f" ({r['why']})" if r.get("why") else "") + " |")
         else:
             lines.append(f"| {r['part']} | {r['rank']} | {r['exit']} | {r['seconds']} | {r.get('line', '')[:120]} "
                          f"| | | | | | | |")
@@ -116,7 +117,8 @@ def main(argv=None) -> int:
                 rows.append(row)
                 print(f"{part.name:45s} {rank:8s} exit {row['exit']:2d} {row['seconds']:6.1f} s  "
                       + (f"{row['grasp']} p_fc {row['p_fc']:.2f} share {row['torque_share']:.2f} "
-                         f"{row['successes']}/{row['trials']} {row['verdict']}" if row["exit"] == 0 else row["line"][:90]),
+                         f"{row['successes']}/{row['trials']} {row['verdict']} {row['why'][:80]}" if row["exit"] == 0
+                         else row["line"][:90]),
                       flush=True)
             write(rows, a)  # after every part: an interrupted run keeps what it measured
     return 0

@@ -97,6 +97,9 @@ def test_lamp_cap_run_writes_a_verification(cap_run):
     assert set(v["margins"]["torque_n_m"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
     f = v["fidelity"]
     assert f["shortfall_mm"] is not None and f["penetration_mm"] >= 0.0
+    # each finger's collision geometry at the designed contacts: within the bound where the B-rep touches
+    assert {"finger_1", "finger_2"} <= set(f["overlap_at_contacts_mm"])
+    assert all(0.0 <= x <= f["max_shortfall_mm"] for x in f["overlap_at_contacts_mm"].values()), f
     assert re.search(r"verify +(PASS|FAIL|INCONCLUSIVE): \d+/50 picks held", r.stdout), r.stdout
     assert "Verification in simulation" in (out / "report.html").read_text()
     # the model a user opens: MuJoCo loads it from the folder and steps it

@@ -88,6 +88,30 @@ def ray_hits(shape: TopoDS_Shape, origins: np.ndarray, direction: np.ndarray, re
     return out
 
 
+def ray_entries(shape: TopoDS_Shape, origins: np.ndarray, direction: np.ndarray,
+                reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each ray from ``origins`` along ``direction``: the distance (mm) to its first crossing
+    of the shape's faces within ``reach``, and to its last entry into the solid (the start of the
+    material it leaves last, or still holds at ``reach``; the first crossing where OpenCascade
+    gives no entry); nan where it meets none."""
+    from OCP.gp import gp_Dir, gp_Lin
+    from OCP.IntCurveSurface import IntCurveSurface_In
+    from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+
+    hit = IntCurvesFace_ShapeIntersector()
+    hit.Load(shape, 1e-7)
+    d = gp_Dir(*map(float, direction))
+    first, last = np.full(len(origins), np.nan), np.full(len(origins), np.nan)
+    for i, o in enumerate(np.asarray(origins, dtype=float)):
+        hit.Perform(gp_Lin(gp_Pnt(*o), d), 0.0, float(reach))
+        if not hit.IsDone() or hit.NbPnt() == 0:
+            continue
+        w = [(hit.WParameter(k), hit.Transition(k) == IntCurveSurface_In) for k in range(1, hit.NbPnt() + 1)]
+        first[i] = min(t for t, _ in w)
+        last[i] = max((t for t, into in w if into), default=first[i])
+    return first, last
+
+
 def area(shape: TopoDS_Shape) -> float:
     g = GProp_GProps()
     BRepGProp.SurfaceProperties_s(shape, g)

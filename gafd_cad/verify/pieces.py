@@ -5,7 +5,8 @@ workpiece" is a cavity, and so is a hollow part, and their hulls would fill it. 
 
 - a fingertip becomes a height field (MuJoCo ``hfield``) over its face, the heights cast by
   rays along the closing axis onto the exact B-rep finger: the imprint as it is, to the grid's
-  resolution (the opening stroke's shadow cut leaves no undercut along that axis);
+  resolution (the opening stroke's shadow cut leaves no undercut along that axis; a linkage's,
+  cut along its arc, may: the material a ray meets before the part is left out);
 - the rest of a finger (plate, body, bridges: boxes and swept boxes) becomes exact convex
   cells: an octree of boxes intersected with the solid by OpenCascade, a piece kept whole
   where its hull stays within the error of it, split otherwise;
@@ -139,16 +140,20 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
         zs = np.linspace(-half[1], half[1], n_z)
         Y, Z = np.meshgrid(ys, zs)  # rows along z (ey), columns along y (ex)
         origins = np.column_stack([np.full(Y.size, start[0]), centre[1] + Y.ravel(), centre[2] + ey[2] * Z.ravel()])
-        d = topo.ray_hits(solid, origins, -ez, reach)
+        # the first face a ray meets, and the material it meets last (the block's back): a linkage's tip,
+        # whose shadow is cut along its arc, may hold material past the part's far side, which a ray along
+        # the closing axis meets first, and a field on it would fill the part behind it; the field keeps
+        # the last (that piece is left out: the cells leave the tip's box out too), the grid is chosen
+        # on the first (a step where the piece is left out costs no finer grid)
+        d = topo.ray_entries(solid, origins, -ez, reach)
         # the surface along ez from the back plane; a ray that meets nothing leaves the base bare
-        h = np.where(np.isnan(d), 0.0, abs(start[0] - x_back) - np.nan_to_num(d))
-        return np.clip(h, 0.0, None).reshape(Z.shape)
+        return [np.clip(np.where(np.isnan(x), 0.0, abs(start[0] - x_back) - np.nan_to_num(x)), 0.0, None
+                        ).reshape(Z.shape) for x in d]
 
     for k in range(5):
         n_y = int(np.ceil(2 * half[0] / spacing)) + 1
         n_z = int(np.ceil(2 * half[1] / spacing)) + 1
-        H = heights(n_y, n_z)
-        fine = heights(2 * n_y - 1, 2 * n_z - 1)
+        (H, H_last), (fine, _) = heights(n_y, n_z), heights(2 * n_y - 1, 2 * n_z - 1)
         step = min(2 * half[0] / (n_y - 1), 2 * half[1] / (n_z - 1))
         err = _grid_error(H, fine, step)
         # a step (the block's uncut part past the part's rim) is resolved to STEP_RAMP_MM at most
@@ -156,6 +161,7 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
         if (err <= error_mm and (not steps or step <= STEP_RAMP_MM)) or k == 4:
             break
         spacing /= 2
+    H = H_last  # its error is the resolution's, on the first faces; the overlap at the contacts is measured
     origin = np.array([x_back, centre[1], centre[2]])
     step = min(2 * half[0] / (H.shape[1] - 1), 2 * half[1] / (H.shape[0] - 1))
     return HField(origin, np.column_stack([ex, ey, ez]), half, _erode_steps(H, step), 0.0, float(step), float(err))

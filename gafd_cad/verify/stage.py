@@ -195,6 +195,9 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     except ValueError as e:
         raise GeometryError(f"MuJoCo cannot compile the scene of this design ({str(e).strip().splitlines()[0]}); "
                             f"run with --no-verify, and report the part") from None
+    from .overlap import at_contacts
+
+    overlap = at_contacts(Pick(sc.model(), spec, opts.settings, force))
     t_geom = time.perf_counter() - t0
     errors = _errors(opts, inp)
     workers = max(1, min(resolve_workers(opts.workers), len(errors)))
@@ -229,6 +232,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     fidelity = {
         "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
         "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
+        "overlap_at_contacts_mm": overlap,  # each finger's geometry into the part's, the jaws at the contacts
         "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
         "bodies": [b.to_dict() for b in bodies], "refined": refine,
     }
@@ -244,7 +248,11 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
                    f"touched it (it rolls, topples or falls); design for a pose it rests in (--rest stable) or, "
                    f"if a fixture holds it so, say it with --fixture")
     elif abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
-        why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm)")
+        worst = max(overlap, key=overlap.get, default=None)
+        at = f"; {worst}'s collision geometry overlaps the part's {overlap[worst]:.2f} mm at the designed contacts" \
+            if worst and overlap[worst] > MAX_SHORTFALL_MM else ""
+        why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm"
+                   f"{at})")
     if nominal.penetration_mm > MAX_PENETRATION_MM:
         why.append(f"they sink {nominal.penetration_mm:.2f} mm into the part (bound {MAX_PENETRATION_MM} mm)")
     if not stable:

@@ -1,0 +1,72 @@
+"""The fingertip's height field against the exact B-rep, on a linkage's tilted stroke.
+
+A linkage gripper's fingertip leaves the grasp along an arc, and its stroke shadow is cut along
+that arc: seen along the closing axis, the tip may hold material in front of the part's (past
+the part's far side).  A height field cast along the closing axis took that material for the
+face and filled the part's own volume behind it (the lamp cap on the 2F-85: the fingers stopped
+1.8 mm short).  Cast along the stroke, nothing of the part lies under it.
+"""
+
+from __future__ import annotations
+
+import cadquery as cq
+import numpy as np
+import pytest
+
+from gafd_cad.design.finger import TipParams, tip_block, tip_shadow
+from gafd_cad.occ import build, mesh
+
+R = 10.0  # the part: a sphere at the origin
+
+
+def _heights_at(h, pts):
+    """Where the points lie in the field's frame, and the field's surface over them (bilinear)."""
+    q = (pts - h.origin) @ h.axes
+    n_z, n_y = h.heights.shape
+    fy = (q[:, 0] + h.half[0]) / (2 * h.half[0]) * (n_y - 1)
+    fz = (q[:, 1] + h.half[1]) / (2 * h.half[1]) * (n_z - 1)
+    inside = (fy >= 0) & (fy <= n_y - 1) & (fz >= 0) & (fz <= n_z - 1)
+    i0 = np.clip(np.floor(fz).astype(int), 0, n_z - 2)
+    j0 = np.clip(np.floor(fy).astype(int), 0, n_y - 2)
+    a, b = fz - i0, fy - j0
+    H = h.heights
+    surf = (H[i0, j0] * (1 - a) * (1 - b) + H[i0, j0 + 1] * (1 - a) * b + H[i0 + 1, j0] * a * (1 - b)
+            + H[i0 + 1, j0 + 1] * a * b)
+    return q, surf, inside
+
+
+@pytest.mark.parametrize("stroke", [None, [[-0.84, -0.54]]], ids=["closing axis", "linkage arc"])
+def test_the_tip_height_field_holds_no_part_material(stroke):
+    from gafd_cad.verify.pieces import tip_hfield
+
+    tip = TipParams(contact=[-R, 0.0, 0.0], beta=-1.0, depth_in=19.0, back=6.0, width=16.0, height=24.0,
+                    z_limit=50.0, stroke_dir=stroke)
+    sphere = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    finger = build.cut(tip_block(tip), sphere)
+    for prism in tip_shadow(tip, sphere).tools:
+        finger = build.cut(finger, prism)
+    h = tip_hfield(finger, tip, 0.2)
+    # the part's surface where the field lies: above the field's surface, within its error
+    V, _ = mesh.shape_mesh(sphere, 0.02)
+    q, surf, inside = _heights_at(h, V)
+    under = inside & (q[:, 2] < surf - (h.error_mm + 0.05))
+    assert not under.any(), f"{under.sum()} part points up to {(surf - q[:, 2])[under].max():.2f} mm inside the field"
+    # and the field is the finger's face: it meets the sphere at the contact
+    q0, s0, in0 = _heights_at(h, np.array([tip.contact]))
+    assert in0[0] and s0[0] == pytest.approx(q0[0, 2], abs=h.error_mm + 0.05)
+
+
+def test_a_ray_s_first_face_and_last_entry():
+    """Two slabs along x ([0, 3] and [6, 10]): from x = 12 towards -x the first face is 2 mm
+    away, the material it enters last 9 mm (the slab at the back); a ray past the back still
+    holds the last slab it entered; one that meets nothing gives nan."""
+    from gafd_cad.occ import topo
+
+    slabs = build.cut(build.box([0, 0, 0], [10, 10, 10]), build.box([3, -1, -1], [6, 11, 11]))
+    first, last = topo.ray_entries(slabs, np.array([[12.0, 5, 5], [12.0, 5, 5], [12.0, 50, 5]]),
+                                   np.array([-1.0, 0, 0]), 20.0)
+    assert first[0] == pytest.approx(2.0) and last[0] == pytest.approx(9.0)
+    first, last = topo.ray_entries(slabs, np.array([[12.0, 5, 5]]), np.array([-1.0, 0, 0]), 10.0)
+    assert first[0] == pytest.approx(2.0) and last[0] == pytest.approx(9.0)  # inside the back slab at the reach
+    f, l2 = topo.ray_entries(slabs, np.array([[12.0, 50, 5]]), np.array([-1.0, 0, 0]), 20.0)
+    assert np.isnan(f[0]) and np.isnan(l2[0])
