@@ -305,9 +305,9 @@ def _cut_shadow(solid, tip: TipParams, i: int, tool, budget_s: float | None):
     from ..occ import build as b
 
     why = "its params say shadow: hull"
+    t0 = time.perf_counter()  # the budget counts the common that finds the part's piece too
     local = _tip_local(tip, tool)  # the part's piece at the tip, for either shadow
     if tip.shadow != "hull":
-        t0 = time.perf_counter()
         exact = tip_shadow(tip, tool, local)
         cut = solid
         for k, prism in enumerate(exact.tools):

@@ -105,16 +105,21 @@ def cut_checked(a, b, what: str) -> TopoDS_Shape:
     nothing and return the material it should have removed as two more solids, the tool's box
     and an inside-out rest (negative volume), its common part empty: valid solids, wrong
     result.  Such a cut is done again exactly (no fuzzy value)."""
-    total = topo.volume_props(a)[0]
-    tol = 1e-5 * max(abs(total), 1.0) + 1e-3
     for fuzzy in (TOL.boolean_fuzzy_mm, 0.0):
         out = cut(a, b, fuzzy)
-        vols = [topo.volume_props(s)[0] for s in topo.subshapes(out, "solid")]
-        vols += [topo.volume_props(s)[0] for s in topo.subshapes(common(a, b, fuzzy), "solid")]
-        if min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= tol:
+        vols = [topo.volume_props(s)[0] for s in topo.subshapes(out, "solid") + topo.subshapes(common(a, b, fuzzy), "solid")]
+        if makes_up(a, vols):
             return out
+    total = topo.volume_props(a)[0]
     raise OccError(f"boolean cut of {what}: OpenCascade's result and its common part make {sum(vols):.3f} mm^3 "
                    f"of {total:.3f} mm^3")
+
+
+def makes_up(whole, vols) -> bool:
+    """Solids of volumes ``vols`` (mm^3) make up the solid ``whole``: none inside out (negative),
+    their sum its volume.  The check for booleans that return valid solids of the wrong shape."""
+    total = topo.volume_props(whole)[0]
+    return min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= 1e-5 * max(abs(total), 1.0) + 1e-3
 
 
 def common_volume(a, b) -> float:

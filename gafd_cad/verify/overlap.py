@@ -6,8 +6,6 @@ pick mixes it with the part's motion; this names the finger whose geometry is at
 
 from __future__ import annotations
 
-import numpy as np
-
 from .records import PoseError
 from .scene import MM
 
@@ -19,9 +17,7 @@ def at_contacts(pick) -> dict[str, float]:
     m, d, mj = pick.m, pick.d, pick.mj
     pick.reset(PoseError(0.0, 0.0, 0.0))
     d.qpos[pick.hand_q] = 0.0
-    d.qpos[pick.jaw_q] = 0.0
-    for adr, c in pick.arc_q.values():  # a linkage's jaw on its arc, at the grasp
-        d.qpos[adr] = np.polyval(c[::-1], 0.0)
+    pick.put_jaws(0.0)
     mj.mj_forward(m, d)
     names = {}
     for g in pick.finger_geoms:

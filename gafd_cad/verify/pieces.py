@@ -319,13 +319,11 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
 
 
 def _whole(piece, parts) -> bool:
-    """The splitter's solids make up ``piece``: none inside out, their volumes its own (see
-    :func:`gafd_cad.occ.build.cut_checked` for the wrong booleans this catches)."""
-    from ..occ import topo
+    """The splitter's solids make up ``piece`` (see :func:`gafd_cad.occ.build.cut_checked` for
+    the wrong booleans this catches)."""
+    from ..occ import build, topo
 
-    vols = [topo.volume_props(q)[0] for q in parts]
-    total = topo.volume_props(piece)[0]
-    return min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= 1e-5 * max(abs(total), 1.0) + 1e-4
+    return build.makes_up(piece, [topo.volume_props(q)[0] for q in parts])
 
 
 # --------------------------------------------------------------------------- cache

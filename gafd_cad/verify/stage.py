@@ -191,13 +191,13 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     else:
         sc, bodies = scene, []
     try:
-        sc.model()  # compiled once here: an error is one line, not a worker's traceback
+        model = sc.model()  # compiled once here: an error is one line, not a worker's traceback
     except ValueError as e:
         raise GeometryError(f"MuJoCo cannot compile the scene of this design ({str(e).strip().splitlines()[0]}); "
                             f"run with --no-verify, and report the part") from None
     from .overlap import at_contacts
 
-    overlap = at_contacts(Pick(sc.model(), spec, opts.settings, force))
+    overlap = at_contacts(Pick(model, spec, opts.settings, force))
     t_geom = time.perf_counter() - t0
     errors = _errors(opts, inp)
     workers = max(1, min(resolve_workers(opts.workers), len(errors)))

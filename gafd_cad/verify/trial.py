@@ -123,6 +123,12 @@ class Pick:
         return np.radians(self.s.rotary_deg) / _AMP_PEAK[self.s.shake_periods]
 
     # ------------------------------------------------------------------ one run
+    def put_jaws(self, q: float) -> None:
+        """Both jaws at slide ``q`` (m, 0 at the designed contacts), a linkage's on its arc."""
+        self.d.qpos[self.jaw_q] = q
+        for adr, c in self.arc_q.values():
+            self.d.qpos[adr] = np.polyval(c[::-1], q)
+
     def reset(self, err: PoseError) -> None:
         mj, m, d = self.mj, self.m, self.d
         mj.mj_resetData(m, d)
@@ -133,9 +139,7 @@ class Pick:
         pos = com - Rz @ com + np.array([err.dx_mm, err.dy_mm, 0.0]) * MM
         d.qpos[self.part_q:self.part_q + 3] = pos
         d.qpos[self.part_q + 3:self.part_q + 7] = [np.cos(a / 2), 0, 0, np.sin(a / 2)]
-        d.qpos[self.jaw_q] = self.q_a * MM
-        for k, (adr, c) in self.arc_q.items():  # a linkage's jaw starts on its arc
-            d.qpos[adr] = np.polyval(c[::-1], self.q_a * MM)
+        self.put_jaws(self.q_a * MM)
         d.ctrl[:] = self.q_a * MM
         d.qpos[self.hand_q] = [0.0, 0.0, self.lift0, 0.0, 0.0, 0.0]
         mj.mj_forward(m, d)
