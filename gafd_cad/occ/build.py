@@ -117,9 +117,11 @@ def cut_checked(a, b, what: str) -> TopoDS_Shape:
 
 def makes_up(whole, vols) -> bool:
     """Solids of volumes ``vols`` (mm^3) make up the solid ``whole``: none inside out (negative),
-    their sum its volume.  The check for booleans that return valid solids of the wrong shape."""
+    their sum its volume within 0.1 %.  The check for booleans that return valid solids of the
+    wrong shape (the M6's cut was 4 % over; OpenCascade's volume of a mug's trimmed B-spline
+    pieces, cut right, adds up to 0.02 % over or under)."""
     total = topo.volume_props(whole)[0]
-    return min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= 1e-5 * max(abs(total), 1.0) + 1e-3
+    return min(vols, default=0.0) >= 0.0 and abs(sum(vols) - total) <= 1e-3 * max(abs(total), 1.0) + 1e-3
 
 
 def common_volume(a, b) -> float:
@@ -131,12 +133,44 @@ def common_volume(a, b) -> float:
 
 
 def split_by_planes(shape, planes) -> list:
-    """The solids of ``shape`` cut by infinite planes ``(point, normal)`` (BOPAlgo splitter)."""
+    """The solids of ``shape`` cut by infinite planes ``(point, normal)`` (BOPAlgo splitter),
+    checked where a plane is normal to an axis: no solid of the result reaches across it.  The
+    splitter has been seen to ignore most of 24 planes on a mug's 13 faces (its solids made up
+    the mug, but one of them was 96 % of it); such a split is done again in two halves, each
+    solid of the first split by the second half's planes, down to a plane at a time, and a
+    plane that still fails raises :class:`OccError` (on the mug the common with a box bounded
+    by such a plane was empty too, for planes over 2.5 mm of its x)."""
+    planes = [(p, n) for p, n in planes if _crosses(topo.bbox(shape), p, n, 0.0)]
+    if not planes:
+        return topo.subshapes(shape, "solid")
+    out = _splitter(shape, planes)
+    if _split_ok(out, planes):
+        return out
+    if len(planes) == 1:
+        raise OccError("splitting the part by planes failed: a solid of the split still reaches across its plane")
+    k = len(planes) // 2
+    return [q for half in split_by_planes(shape, planes[:k]) for q in split_by_planes(half, planes[k:])]
+
+
+def _split_ok(out, planes) -> bool:
+    return not any(_crosses(topo.bbox(q), p, n, 1e-3) for q in out for p, n in planes)
+
+
+def _crosses(box, p, n, tol: float) -> bool:
+    """The box ``[lo, hi]`` reaches more than ``tol`` mm to both sides of the plane; planes not
+    normal to an axis are taken as crossing (not checked)."""
+    n = np.asarray(n, float)
+    a = int(np.argmax(np.abs(n)))
+    if abs(abs(n[a]) - 1.0) > 1e-9:
+        return True
+    c = float(np.asarray(p, float)[a])
+    return box[0][a] < c - tol and box[1][a] > c + tol
+
+
+def _splitter(shape, planes) -> list:
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
     from OCP.gp import gp_Pln
 
-    if not planes:
-        return topo.subshapes(shape, "solid")
     lo, hi = topo.bbox(shape)
     size = 10.0 * float(np.linalg.norm(hi - lo)) + 1.0
     args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()

@@ -209,23 +209,18 @@ def part_body(name: str, solid, regions, error_mm: float, coacd_threshold: float
     there; the part's mass and inertia are given apart); for the table: its convex hull, exact
     where a rigid part rests on a plane (``support``).  With ``coacd_threshold``, CoACD's pieces
     of the rest of the part too (clipped out of the regions), for comparison."""
-    from ..occ import build, mesh, topo
+    from ..occ import mesh
 
     key = _key("part", solid, [(r, 0) for r in regions], error_mm, coacd_threshold)
     hit = _load(key)
     if hit is not None:
         return hit
     t0 = time.perf_counter()
-    # cut along the regions' planes (not out of the part: a box's pocket has concave edges that
-    # would cost cells all along them): every piece lies inside a region or outside all
-    planes = [(c, n) for lo, hi in regions for a in range(3) for c, n in ((lo, np.eye(3)[a]), (hi, np.eye(3)[a]))]
     inner, err = [], 0.0
-    for piece in build.split_by_planes(solid, planes):
-        c = topo.volume_props(piece)[1]
-        if any(np.all(c >= lo) and np.all(c <= hi) for lo, hi in regions):
-            cells, e = octree_pieces(piece, regions, error_mm, error_mm)
-            inner += cells
-            err = max(err, e)
+    for piece in _in_regions(solid, regions):
+        cells, e = octree_pieces(piece, regions, error_mm, error_mm)
+        inner += cells
+        err = max(err, e)
     stats = {"cells": len(inner)}
     rest = []
     if coacd_threshold is not None:
@@ -238,6 +233,36 @@ def part_body(name: str, solid, regions, error_mm: float, coacd_threshold: float
     out = Body(name, tuple(p for p in inner + rest if len(p) >= 4), (), err, time.perf_counter() - t0,
                stats=stats, support=support)
     _save(key, out)
+    return out
+
+
+def _in_regions(solid, regions) -> list:
+    """The solid's pieces inside the regions, none shared by two.  Cut along the regions' planes
+    (not out of the part: a box's pocket has concave edges that would cost cells all along them),
+    every piece inside a region or outside all.  Where OpenCascade cannot split on a plane, the
+    common with each region's box, less the boxes before it, checked: with what the cut leaves,
+    the part's whole volume."""
+    from ..errors import OccError
+    from ..occ import build, mesh, topo
+
+    planes = [(c, n) for lo, hi in regions for a in range(3) for c, n in ((lo, np.eye(3)[a]), (hi, np.eye(3)[a]))]
+    try:
+        return [q for q in build.split_by_planes(solid, planes)
+                if any(np.all(c >= lo) and np.all(c <= hi) for lo, hi in regions for c in [topo.volume_props(q)[1]])]
+    except OccError as e:
+        log.info("%s; the part's pieces are its commons with the regions' boxes instead", e)
+    out = []
+    V, _ = mesh.shape_mesh(solid, 0.1)
+    for i, (lo, hi) in enumerate(regions):
+        box = build.box(lo, hi)
+        got = topo.subshapes(build.common(solid, box), "solid")
+        rest = topo.subshapes(build.cut(solid, box), "solid")
+        inside = bool(np.any(np.all((V > lo + 0.5) & (V < hi - 0.5), axis=1)))  # the part's surface is in the box
+        if (inside and not got) or not build.makes_up(solid, [topo.volume_props(q)[0] for q in got + rest]):
+            raise OccError(f"the part's piece in the hand's region {i + 1} cannot be cut out of it in OpenCascade")
+        for lo2, hi2 in regions[:i]:
+            got = [r for q in got for r in topo.subshapes(build.cut(q, build.box(lo2, hi2)), "solid")]
+        out += got
     return out
 
 
