@@ -65,6 +65,7 @@ def test_a_split_by_planes_leaves_no_solid_across_a_plane(mug):
     """The splitter's result is checked: on the plane it ignored, a clear error, never a solid
     that reaches across the plane (the unchecked splitter returned the whole mug as one)."""
     from gafd_cad.errors import OccError
+    from gafd_cad.occ import mesh
 
     plane = (np.array([27.560976857907995, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
     try:
@@ -72,8 +73,8 @@ def test_a_split_by_planes_leaves_no_solid_across_a_plane(mug):
     except OccError as e:
         assert "reaches across its plane" in str(e)
     else:
-        lo_hi = [topo.bbox(q)[:, 0] for q in pieces]
-        assert all(hi <= plane[0][0] + 1e-3 or lo >= plane[0][0] - 1e-3 for lo, hi in lo_hi), lo_hi
+        lo_hi = [(V[:, 0].min(), V[:, 0].max()) for q in pieces for V in [mesh.shape_mesh(q, 0.1)[0]]]
+        assert all(hi <= plane[0][0] + 0.1 or lo >= plane[0][0] - 0.1 for lo, hi in lo_hi), lo_hi
     # with the regions' 24 planes each solid lies on one side of every plane
     planes = [(np.array(c, float), np.eye(3)[a]) for lo, hi in REGIONS for a in range(3) for c in (lo, hi)]
     try:
@@ -81,8 +82,9 @@ def test_a_split_by_planes_leaves_no_solid_across_a_plane(mug):
     except OccError:
         return
     for q in out:
-        b = topo.bbox(q)
-        assert not any(b[0][a] < p[a] - 1e-3 and b[1][a] > p[a] + 1e-3 for p, n in planes for a in [int(np.argmax(n))])
+        V = mesh.shape_mesh(q, 0.1)[0]  # on its faces (a B-spline face's bounding box can be 0.9 mm too large)
+        b = (V.min(axis=0), V.max(axis=0))
+        assert not any(b[0][a] < p[a] - 0.1 and b[1][a] > p[a] + 0.1 for p, n in planes for a in [int(np.argmax(n))])
 
 
 def test_the_part_in_the_hands_regions_is_all_there(mug):

@@ -153,7 +153,20 @@ def split_by_planes(shape, planes) -> list:
 
 
 def _split_ok(out, planes) -> bool:
-    return not any(_crosses(topo.bbox(q), p, n, 1e-3) for q in out for p, n in planes)
+    """No solid reaches across a plane: one whose bounding box does (OpenCascade's "optimal" box
+    of B-spline faces has been seen 0.9 mm too large) is judged by the vertices of its
+    triangulation, which lie on its faces, within 0.1 mm (a right split's vertices have been seen
+    0.055 mm across); a wrong split reaches millimetres across (2.6 to 48 mm on the mug, 67 mm on
+    a corpus screw)."""
+    from . import mesh
+
+    for q in out:
+        across = [(p, n) for p, n in planes if _crosses(topo.bbox(q), p, n, 1e-3)]
+        if across:
+            V, _ = mesh.shape_mesh(q, 0.1)
+            if any(_crosses(np.array([V.min(axis=0), V.max(axis=0)]), p, n, 0.1) for p, n in across):
+                return False
+    return True
 
 
 def _crosses(box, p, n, tol: float) -> bool:

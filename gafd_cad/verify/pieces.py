@@ -259,7 +259,8 @@ def _in_regions(solid, regions) -> list:
         rest = topo.subshapes(build.cut(solid, box), "solid")
         inside = bool(np.any(np.all((V > lo + 0.5) & (V < hi - 0.5), axis=1)))  # the part's surface is in the box
         if (inside and not got) or not build.makes_up(solid, [topo.volume_props(q)[0] for q in got + rest]):
-            raise OccError(f"the part's piece in the hand's region {i + 1} cannot be cut out of it in OpenCascade")
+            raise OccError(f"OpenCascade cannot cut the part's piece in the hand's region {i + 1} out of it for the "
+                          f"simulation: run with --no-verify, and report the part")
         for lo2, hi2 in regions[:i]:
             got = [r for q in got for r in topo.subshapes(build.cut(q, build.box(lo2, hi2)), "solid")]
         out += got
