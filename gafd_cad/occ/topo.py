@@ -71,23 +71,6 @@ def inertia(shape: TopoDS_Shape) -> np.ndarray:
     return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
 
 
-def ray_hits(shape: TopoDS_Shape, origins: np.ndarray, direction: np.ndarray, reach: float) -> np.ndarray:
-    """For each ray from ``origins`` (r, 3) along ``direction``, the distance (mm) to its first
-    crossing of the shape's faces within ``reach``; nan where it meets none."""
-    from OCP.gp import gp_Dir, gp_Lin
-    from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
-
-    hit = IntCurvesFace_ShapeIntersector()
-    hit.Load(shape, 1e-7)
-    d = gp_Dir(*map(float, direction))
-    out = np.full(len(origins), np.nan)
-    for i, o in enumerate(np.asarray(origins, dtype=float)):
-        hit.PerformNearest(gp_Lin(gp_Pnt(*o), d), 0.0, float(reach))
-        if hit.IsDone() and hit.NbPnt() > 0:
-            out[i] = hit.WParameter(1)
-    return out
-
-
 def ray_entries(shape: TopoDS_Shape, origins: np.ndarray, direction: np.ndarray,
                 reach: float) -> tuple[np.ndarray, np.ndarray]:
     """For each ray from ``origins`` along ``direction``: the distance (mm) to its first crossing
@@ -186,7 +169,6 @@ __all__ = [
     "is_valid",
     "kind",
     "outer_shell_faces",
-    "ray_hits",
     "subshapes",
     "volume_props",
 ]
