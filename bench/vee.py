@@ -34,6 +34,9 @@ def run(part: Path, style: str, trials: int, scratch: Path, extra: list[str]) ->
             "grooves": params.count("vee_deg: ") - params.count("vee_deg: 0.0"),
             "successes": v["successes"], "trials": v["trials"], "rate": v["success_rate"],
             "lower": v["wilson_lower_95"], "verdict": v["verdict"], "pose_error": v["pose_error"],
+            "why": v.get("inconclusive_reason") or "", "sim_tips": v["settings"]["tips_as"],
+            "seconds": v["seconds"]["total"], "finer": {k: (v["fidelity"].get(k) or {}).get("success_rate")
+                                                     for k in ("refined", "retimed")},
             "notes": [n for a in json.loads((out / "clash_report.json").read_text())["attempts"]
                       if a["grasp_id"] == rep["design"]["grasp_id"] for n in a.get("notes", []) if "tip" in n]}
 
@@ -54,13 +57,16 @@ def main() -> None:
     lines = ["# --tip-style vee against the imprint", "",
              f"`python bench/vee.py --trials {a.trials}{' --extra ' + repr(a.extra) if a.extra else ''}` (the "
              f"verification's default pose error unless --extra says otherwise):", "",
-             "| part | tips | grasp set | grooved tips | picks held | Wilson 95 % lower | verdict |", "|---|---|---|---|---|---|---|"]
+             "| part | tips | grasp set | grooved tips | simulated as | picks held | Wilson 95 % lower | finer geometry "
+             "/ half timestep | verdict | verify s |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["exit"]:
-            lines.append(f"| {r['part']} | {r['style']} | exit {r['exit']} | | | | {r['why']} |")
+            lines.append(f"| {r['part']} | {r['style']} | exit {r['exit']} | | | | | | {r['why']} | |")
         else:
-            lines.append(f"| {r['part']} | {r['style']} | {r['set']} | {r['grooves']} | {r['successes']}/{r['trials']} | "
-                         f"{r['lower']:.2f} | {r['verdict']} |")
+            fin = " / ".join("-" if x is None else f"{100 * x:.0f} %" for x in r["finer"].values())
+            lines.append(f"| {r['part']} | {r['style']} | {r['set']} | {r['grooves']} | {r['sim_tips']} | "
+                         f"{r['successes']}/{r['trials']} | {r['lower']:.2f} | {fin} | {r['verdict']}"
+                         f"{': ' + r['why'] if r['why'] else ''} | {r['seconds']:.0f} |")
     notes = sorted({n for r in rows for n in r.get("notes", [])})
     if notes:
         lines += ["", "Tips that kept their imprint:", ""] + [f"- {n}" for n in notes]

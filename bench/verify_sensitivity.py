@@ -4,6 +4,8 @@ changed setting at a time (timestep, noslip iterations, a twice finer collision 
 
     python bench/verify_sensitivity.py                 # the lamp cap, internal grasp, K = 4
     python bench/verify_sensitivity.py --part parts/ping_pong_ball.step --grasp external --k 6
+    python bench/verify_sensitivity.py --part BOLT.stp --grasp auto --extra "--tip-style vee" --k 11 \
+        --variants "timestep 0.5 ms,timestep 0.25 ms,timestep 0.125 ms" --name vee_bolt
 
 Prints, per variant and pick, the outcome and the slip in the hand (mm, deg), and per variant
 its time over the default's (same process, same picks).  Writes verify_sensitivity.md.
@@ -28,6 +30,9 @@ def main(argv=None) -> int:
     ap.add_argument("--grasp", default="internal")
     ap.add_argument("--k", type=int, default=4, help="displaced picks besides the nominal one")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
+    ap.add_argument("--extra", default="", help="more design options, e.g. '--tip-style vee'")
+    ap.add_argument("--variants", help="comma-separated variant names to run (default: all)")
+    ap.add_argument("--name", default="", help="suffix of the table's file name")
     args = ap.parse_args(argv)
 
     from gafd_cad.verify import memo
@@ -39,7 +44,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "design"
         r = subprocess.run([sys.executable, "-m", "gafd_cad", str(args.part), "--grasp", args.grasp, "--no-verify",
-                            "--no-html", "-q", "-o", str(out)], capture_output=True, text=True)
+                            "--no-html", "-q", "-o", str(out), *args.extra.split()], capture_output=True, text=True)
         if r.returncode != 0:
             print(r.stderr.strip(), file=sys.stderr)
             return r.returncode
@@ -49,17 +54,22 @@ def main(argv=None) -> int:
     spec = PickSpec.of(inp)
     jobs = list(enumerate(_errors(base, inp)))
     pe = (_error_mm(base, inp), base.pose_error_deg)
-    s0 = base.settings
+    s0 = base.settings.resolved(inp.grooved)
     variants = [
         ("default", s0, base.error_mm),
         ("timestep 1 ms", replace(s0, timestep_s=0.001, solref=(0.002, 1.0)), base.error_mm),
+        ("timestep 0.5 ms", replace(s0, timestep_s=0.0005, solref=(0.001, 1.0)), base.error_mm),
+        ("timestep 0.25 ms", replace(s0, timestep_s=0.00025, solref=(0.0005, 1.0)), base.error_mm),
+        ("timestep 0.125 ms", replace(s0, timestep_s=0.000125, solref=(0.00025, 1.0)), base.error_mm),
         ("noslip 20", replace(s0, noslip_iterations=20), base.error_mm),
         ("noslip 0", replace(s0, noslip_iterations=0), base.error_mm),
         ("geometry error 0.1 mm", s0, base.error_mm / 2),
     ]
+    if args.variants:
+        variants = [v for v in variants if v[0] in args.variants.split(",")]
     rows, t_base = [], None
     for name, s, err in variants:
-        part, fingers = geometry(inp, err, base.coarse_error_mm * err / base.error_mm, pe)
+        part, fingers = geometry(inp, err, base.coarse_error_mm * err / base.error_mm, pe, tips_as=s.tips_as)
         sc = build(inp, part, fingers, s, force)
         t = time.perf_counter()
         res, _, _ = _simulate(sc, spec, s, force, 2, jobs, [], memo.Store(None))
@@ -70,13 +80,15 @@ def main(argv=None) -> int:
         print(f"{name:24s} time x{secs / t_base:.2f}  " + "  ".join(
             f"{rr.outcome}:{rr.slip_mm:.2f}mm/{rr.slip_deg:.2f}deg" for rr in res), flush=True)
         rows.append((name, "time over default", f"{secs / t_base:.2f}", "", "", ""))
+    opts = "".join(f" --{k} {getattr(args, k)!r}" for k in ("extra", "variants", "name") if getattr(args, k))
     lines = [f"`python bench/verify_sensitivity.py --part {args.part.relative_to(ROOT) if args.part.is_relative_to(ROOT) else args.part} "
-             f"--grasp {args.grasp} --k {args.k}` (grip {force:.3g} N, pose error +-{pe[0]:g} mm / +-{pe[1]:g} deg)", "",
+             f"--grasp {args.grasp} --k {args.k}{opts}` (grip {force:.3g} N, pose error +-{pe[0]:g} mm / +-{pe[1]:g} deg, "
+             f"fingertips as {s0.tips_as})", "",
              "| variant | pick | outcome | slip mm | slip deg | grip N |", "|---|---|---|---|---|---|"]
     for row in rows:
         lines.append("| " + " | ".join(f"{x:.3f}" if isinstance(x, float) else str(x) for x in row) + " |")
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "verify_sensitivity.md").write_text("\n".join(lines) + "\n")
+    (args.out / f"verify_sensitivity{'_' + args.name if args.name else ''}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -34,6 +34,7 @@ def _verify(argv: list[str]) -> int:
     from .errors import NotVerified
     from .verify.folder import verify_folder
     from .verify.outputs import lines
+    from .verify.scene import SimSettings
     from .verify.stage import VerifyOptions
 
     if args.use_scene and args.mu is not None:
@@ -41,7 +42,7 @@ def _verify(argv: list[str]) -> int:
     mm, deg = args.pose_error if args.pose_error else (None, 5.0)
     opts = VerifyOptions(trials=args.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=args.min_success,
                          seed=args.seed, grip_force_n=args.grip_force, workers=args.workers,
-                         reuse=not args.fresh, friction=args.mu)
+                         reuse=not args.fresh, friction=args.mu, settings=SimSettings.of(args.sim_tips, args.timestep))
     show = not (args.json or args.quiet) and sys.stderr.isatty()
     bars = _Bars(show)
     v = verify_folder(args.out, opts, args.use_scene, bars("verify"), bars("collision geometry"))
@@ -75,8 +76,7 @@ def options_from(args: argparse.Namespace) -> Options:
         safety_factor=args.safety_factor, acceleration_m_s2=args.acceleration, obstacles=tuple(args.obstacle),
         html=not args.no_html, method=Method(args.method), verify=not args.no_verify, trials=args.trials,
         pose_error=args.pose_error, min_success=args.min_success, require_verified=args.require_verified,
-        fresh=args.fresh,
-        grip_force_n=args.grip_force,
+        fresh=args.fresh, sim_tips=args.sim_tips, timestep_ms=args.timestep, grip_force_n=args.grip_force,
     )
 
 

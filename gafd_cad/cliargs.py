@@ -33,8 +33,7 @@ def _int_at_least(low: int):
     return parse
 
 
-_nonneg_int = _int_at_least(0)
-_positive_int = _int_at_least(1)
+_nonneg_int, _positive_int = _int_at_least(0), _int_at_least(1)
 
 
 def _number(strict: bool):
@@ -51,8 +50,7 @@ def _number(strict: bool):
     return parse
 
 
-_positive_float = _number(strict=True)
-_nonneg_float = _number(strict=False)
+_positive_float, _nonneg_float = _number(strict=True), _number(strict=False)
 
 
 def _floats(count: int):
@@ -99,6 +97,10 @@ def _verify_arguments(g, D) -> None:
                    help=f"success rate for the verdict pass (default {D['min_success']:g})")
     g.add_argument("--grip-force", type=_positive_float, metavar="N",
                    help="grip force in the simulation (default: the template's minimum, or the payload check's if more)")
+    g.add_argument("--sim-tips", choices=("auto", "hfield", "cells"), default="auto", help="the fingertips in the simulation: "
+                   "height fields, exact convex cells (slower to build, faster to collide), auto (default: cells for V-grooves)")
+    g.add_argument("--timestep", type=_positive_float, metavar="MS", help="the simulation's timestep (default 0.5 ms, 0.125 "
+                   "for V-grooves; the contacts' time constant is 2 timesteps): finer where the verdict says it matters")
     g.add_argument("--fresh", action="store_true",
                    help="simulate every pick again; by default a pick of the same model, settings and pose error "
                         "run before is taken from the cache folder (MuJoCo runs are deterministic)")

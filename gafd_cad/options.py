@@ -89,6 +89,8 @@ class Options:
     pose_error: tuple[float, float] | None = None  # (mm, deg); None: twice --position-error, 5 deg
     min_success: float = 0.95
     fresh: bool = False  # simulate every pick again instead of reusing kept results
+    sim_tips: str = "auto"  # the fingertips in the simulation: auto, hfield or cells (SimSettings.tips_as)
+    timestep_ms: float | None = None  # the simulation's timestep (None: SimSettings.of's default)
     require_verified: bool = False  # a design that does not pass is one more infeasible attempt
     grip_force_n: float | None = None  # None: the template's minimum, or what the payload check asks if more
 

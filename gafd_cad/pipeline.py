@@ -247,7 +247,7 @@ def verify_options(opts: Options):
     mm, deg = opts.pose_error if opts.pose_error else (None, 5.0)
     return VerifyOptions(trials=opts.trials, pose_error_mm=mm, pose_error_deg=deg, min_success=opts.min_success,
                          seed=opts.seed, grip_force_n=opts.grip_force_n, workers=opts.workers,
-                         reuse=not opts.fresh)
+                         reuse=not opts.fresh, settings=SimSettings.of(opts.sim_tips, opts.timestep_ms))
 
 
 def _verify(opts: Options, arr: Arrangement, design: Design, progress):

@@ -82,3 +82,49 @@ def test_the_ball_gets_grooves_that_push_it_back(ball_vee):
             if abs(delta) < tip.vee_gap / ca:  # not yet touching: at the tangent point, r cos(a) off the centre
                 assert ext.Value() == pytest.approx(tip.vee_gap - abs(delta) * ca, abs=2e-3)
                 assert np.allclose(np.abs(ys), 20.0 * ca + abs(delta), atol=0.15)
+
+
+def test_a_grooved_design_verifies_with_exact_tip_cells(ball_vee):
+    """A V-groove's flanks rise round the part, so as height fields MuJoCo tests every prism under a
+    part cell (94 s a pick of the ball): ``--sim-tips auto`` (the default) simulates grooved tips as
+    exact convex cells at a 0.125 ms timestep (a round part in grooves drifts round its axis at
+    coarser steps), says so in verification.json, and they stop at the designed contacts; the
+    verdict checks the picks at half the timestep too."""
+    import json
+
+    from conftest import run_cli
+
+    from gafd_cad.verify.scene import SimSettings
+
+    assert SimSettings().resolved(True).tips_as == "cells" and SimSettings().resolved(False).tips_as == "hfield"
+    assert SimSettings(tips_as="hfield").resolved(True).tips_as == "hfield"
+    out = ball_vee.out_dir
+    bad = run_cli("verify", out, "--sim-tips", "prisms")
+    assert bad.returncode == 2 and "--sim-tips" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    assert not (out / "verification.json").exists()
+    r = run_cli("verify", out, "--trials", "4", "--json", "--fresh", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    v = json.loads((out / "verification.json").read_text())
+    assert v["settings"]["tips_as"] == "cells" and 'nativeccd="enable"' in (out / "sim" / "scene.xml").read_text()
+    assert v["settings"]["timestep_s"] == pytest.approx(0.000125) and v["settings"]["solref"][0] == pytest.approx(0.00025)
+    fingers = [b for b in v["fidelity"]["bodies"] if b["name"].startswith("finger")]
+    assert len(fingers) == 2 and all(b["tips_as"] == "cells" and b["hfields"] == 0 and b["cells"] > 50 for b in fingers)
+    nominal = v["trial_results"][0]
+    assert nominal["outcome"] == "success" and v["fidelity"]["within_bounds"]
+    assert abs(nominal["shortfall_mm"]) <= 0.3 and nominal["penetration_mm"] <= 0.2
+    # the same picks integrated twice finer (half the timestep and the contacts' time constant): the 2 g
+    # ball is held at 20 N, some thousand times what its weight and the shake ask, and every pick holds it;
+    # where the base timestep's picks do not, the verdict says the figure depends on the timestep
+    t = v["fidelity"]["retimed"]
+    assert t["timestep_s"] == pytest.approx(v["settings"]["timestep_s"] / 2) and t["trials"] == 4
+    assert t["outcomes"] == ["success"] * 4
+    sensitive = abs(t["shift"]) > 0.1 or abs(v["fidelity"]["refined"]["shift"]) > 0.1
+    assert (v["verdict"] == "inconclusive") == (sensitive or not v["fidelity"]["within_bounds"])
+    assert ("half the timestep" in v["inconclusive_reason"]) == (abs(t["shift"]) > 0.1)
+    # a finer timestep asked for: the contacts' time constant follows it (2 timesteps)
+    assert run_cli("verify", out, "--timestep", "0", "--trials", "0").returncode == 2
+    r = run_cli("verify", out, "--timestep", "0.25", "--trials", "0", "--workers", "1", "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "verification.json").read_text())["settings"]
+    assert s["timestep_s"] == pytest.approx(0.00025) and s["solref"][0] == pytest.approx(0.0005)
+    assert 'timestep="0.00025"' in (out / "sim" / "scene.xml").read_text()

@@ -22,7 +22,7 @@ from gafd_cad.verify.stage import geometry, wilson_lower
 mujoco = pytest.importorskip("mujoco")
 
 
-def _pick(inp, force, tips_as=scene.SimSettings.tips_as):
+def _pick(inp, force, tips_as="hfield"):
     part, fingers = geometry(inp, 0.2, 0.5, (0.0, 0.0), tips_as=tips_as)
     s = scene.SimSettings(tips_as=tips_as)
     sc = scene.build(inp, part, fingers, s, force)

@@ -69,6 +69,11 @@ class SimInputs:
     def weight_n(self) -> float:
         return self.mass_kg * 9.81
 
+    @property
+    def grooved(self) -> bool:
+        """Whether a fingertip has a V-groove (--tip-style vee): see SimSettings.tips_as."""
+        return any(t.vee_deg > 0 for f in self.fingers for t in f.tips)
+
 
 def mass_properties(solid, density_g_cm3: float) -> tuple[float, np.ndarray, np.ndarray]:
     """Mass (kg), centre of mass (mm) and inertia about it (kg m^2) of a solid, by OpenCascade."""

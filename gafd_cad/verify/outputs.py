@@ -160,7 +160,8 @@ def section(v) -> str:
                             else ", the folder's own scene")
                          + (f"; twice finer geometry: {100 * f['refined']['success_rate']:.0f} % against "
                             f"{100 * f['refined']['base_success_rate']:.0f} % on {f['refined']['trials']} trials"
-                            if f.get("refined") else "")),
+                            if f.get("refined") else "")
+                         + (f"; half the timestep: {100 * f['retimed']['success_rate']:.0f} %" if f.get("retimed") else "")),
             ("engine", f"{s['engine']} {s['version']}, timestep {s['settings']['timestep_s'] * 1000:g} ms, "
                        f"{s['settings']['cone']} cone, impratio {s['settings']['impratio']:g}, noslip "
                        f"{s['settings']['noslip_iterations']}; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)")]

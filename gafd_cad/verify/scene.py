@@ -14,7 +14,7 @@ joints whose states the trial prescribes every step.  Every setting is in :class
 from __future__ import annotations
 
 import io
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -63,11 +63,38 @@ class SimSettings:
     rotary_hz: float = 3.0
     shake_periods: int = 1  # per axis, under a Hann window (smooth start and end), scaled to the peak
     #: a fingertip as exact convex cells ("cells"), as its height field: MuJoCo's hfield
-    #: ("hfield"), or one convex column per grid cell ("columns")
-    tips_as: str = "hfield"
+    #: ("hfield"), one convex column per grid cell ("columns"), or "auto": cells for a design with
+    #: V-grooved tips (the flanks rise round the part, so MuJoCo tests every prism of a field under
+    #: a part cell: 94 s a pick of the ball), height fields otherwise (see :meth:`resolved`)
+    tips_as: str = "auto"
     #: MuJoCo's per-model arena: a part resting on many cells makes many contacts, and a wrapped
     #: (--closure form) fingertip many more; MuJoCo 4.0.1 crashes once they overflow it
     arena_mb: int = 256
+    #: the timestep for a design with V-grooved tips (None: ``timestep_s`` there too). A round part
+    #: held on the groove's lines of contact turns about its axis in the hand by an integration
+    #: drift that shrinks with the step (the corpus bolt in grooves, 12 picks: all slipped, 3.2 to 13 deg,
+    #: at 0.5 ms; 11 slipped, 3.8 to 7.7 deg, at 0.25 ms; one slipped, 3.5 deg, the rest 1.0 to 2.8, at
+    #: 0.125 ms), where imprint tips agree at 0.5 and 0.125 ms (the corpus rod: 14/20 both)
+    groove_timestep_s: float | None = 0.000125
+
+    @classmethod
+    def of(cls, tips_as: str = "auto", timestep_ms: float | None = None) -> "SimSettings":
+        """The default settings with the command line's tips and timestep (None: 0.5 ms, and
+        ``groove_timestep_s`` for grooved tips; the contacts' time constant at 2 timesteps, the
+        least MuJoCo's docs allow)."""
+        if timestep_ms is None:
+            return cls(tips_as=tips_as)
+        return cls(tips_as=tips_as, timestep_s=timestep_ms * 1e-3, solref=(2 * timestep_ms * 1e-3, 1.0),
+                   groove_timestep_s=None)
+
+    def resolved(self, grooved: bool) -> "SimSettings":
+        """These settings for a design (``grooved``: with V-grooved tips): ``tips_as="auto"`` made
+        "cells" for grooved tips, else "hfield"; the grooves' timestep taken."""
+        s = self if self.tips_as != "auto" else replace(self, tips_as="cells" if grooved else "hfield")
+        g = s.groove_timestep_s
+        if grooved and g:
+            s = replace(s, timestep_s=g, solref=(2 * g, s.solref[1]))
+        return replace(s, groove_timestep_s=None)
 
     @property
     def ccd_native(self) -> bool:
@@ -157,6 +184,8 @@ class Scene:
 
 def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_force_n: float) -> Scene:
     """The scene of one design, the fingers at the grasp pose (their joints at 0)."""
+    if s.tips_as not in ("hfield", "cells", "columns"):
+        raise ValueError(f"tips_as {s.tips_as!r}: resolve 'auto' first (SimSettings.resolved)")
     assets, geoms = {}, {}
     mesh_xml, hfield_xml = [], []
 

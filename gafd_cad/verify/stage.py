@@ -4,7 +4,8 @@ pool, the break-away margins, the fidelity of the collision geometry, and the ve
 The verdict is ``pass`` when the success rate reaches ``min_success``, ``fail`` below it, and
 ``inconclusive`` when the fidelity bounds are missed (the fingers stop more than 0.3 mm short
 of the designed contacts at the nominal pose, or sink more than 0.2 mm into the part), when a
-twice finer collision geometry moves the success rate by more than 10 points, or when the part
+twice finer collision geometry or half the timestep moves the success rate by more than 10
+points on the first trials, or when the part
 does not stay where the design put it (it rolls or topples on the table before the hand touches
 it: the grasp was never tried).
 """
@@ -21,7 +22,8 @@ import numpy as np
 
 from ..errors import GeometryError
 from ..options import die_with_parent, resolve_workers
-from . import memo, pieces
+from . import memo
+from .collision import geometry
 from .inputs import SimInputs
 from .scene import SimSettings, build
 from .trial import Pick, PickSpec, PoseError, TrialResult
@@ -73,44 +75,6 @@ def wilson_lower(k: int, n: int, z: float = 1.959964) -> float:
         return 0.0
     p = k / n
     return float((p + z * z / (2 * n) - z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n))
-
-
-def regions(inp: SimInputs, error=(2.0, 5.0), margin: float = 1.0) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Where the part's geometry must be exact (C, lo-hi boxes): what the fingertips and the jaws
-    sweep on the way in (down from the approach's start, then along the stroke), grown by the
-    pose ``error`` (mm, deg) and a margin; elsewhere nothing of the hand comes near the part."""
-    out = []
-    lift = inp.approach_lift_mm + 5.0
-    stroke = inp.jaw_approach_mm - inp.jaw_grasp_mm  # how much further open the jaws come in
-    boxes = [(f.jaw, lo, hi) for f in inp.fingers for t in f.tips for lo, hi in [t.box()]]
-    boxes += [(int(b.name[-1]), b.lo, b.hi) for b in inp.boxes if b.name.startswith("jaw_")]
-    mm, deg = error
-    for jaw, lo, hi in boxes:
-        dx = (-1.0 if jaw == 1 else 1.0) * stroke
-        lo2 = np.minimum(lo, lo + np.array([dx, 0.0, -lift]))
-        hi2 = np.maximum(hi, hi + np.array([dx, 0.0, -lift]))
-        # the part turned by the pose error about its centre of mass moves by r sin(deg) there
-        r = float(np.max(np.linalg.norm(np.array([[x, y] for x in (lo2[0], hi2[0]) for y in (lo2[1], hi2[1])])
-                                        - inp.com_C[:2], axis=1)))
-        grow = margin + mm + r * np.sin(np.radians(deg))
-        out.append((lo2 - grow, hi2 + grow))
-    return out
-
-
-def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0), step=None,
-             tips_as: str = "hfield"):
-    """The collision bodies of the part and the fingers; ``step()`` after each (a progress bar:
-    on a machined part each can take a minute)."""
-    part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error), error_mm)
-    if step:
-        step()
-    fingers = []
-    for f in inp.fingers:
-        fingers.append(pieces.finger_body(f.name, f.solid, f.tips, f.plate, error_mm, coarse_error_mm,
-                                           "cells" if tips_as == "cells" else "hfield"))
-        if step:
-            step()
-    return part, fingers
 
 
 def _counter(progress, total: int):
@@ -175,6 +139,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     design_mu = inp.mu
     if opts.friction is not None:
         inp = replace(inp, mu=float(opts.friction))
+    opts = replace(opts, settings=opts.settings.resolved(inp.grooved))
 
     hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
@@ -182,7 +147,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     spec = PickSpec.of(inp)
     step = None
     if scene is None:
-        passes = 2 if opts.refine_trials > 0 else 1  # the refine pass builds them again, twice finer
+        passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
         step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
         part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
                                  step, opts.settings.tips_as)
@@ -223,24 +188,27 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     k = sum(r.outcome == "success" for r in runs)
     n = len(runs)
     rate = k / n if n else float(nominal.outcome == "success")
+    refine = retime = None
     refine_crash = ""
-    try:
-        refine = _refine(inp, opts, force, spec, errors, results, workers, step) \
-            if opts.refine_trials > 0 and bodies else None
-    except GeometryError as e:  # MuJoCo crashed on the finer geometry: the base figures stand, unconfirmed
-        refine, refine_crash = None, str(e)
+    if min(opts.refine_trials, opts.trials) > 0 and bodies:
+        try:
+            refine = _refine(inp, opts, force, spec, errors, results, workers, step)
+            retime = _refine(inp, opts, force, spec, errors, results, workers, base=(bodies[0], bodies[1:]))
+        except GeometryError as e:  # MuJoCo crashed on the finer model: the base figures stand, unconfirmed
+            refine_crash = str(e)
     fidelity = {
         "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
         "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
         "overlap_at_contacts_mm": overlap,  # each finger's geometry into the part's, the jaws at the contacts
         "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
-        "bodies": [b.to_dict() for b in bodies], "refined": refine,
+        "bodies": [b.to_dict() for b in bodies], "refined": refine, "retimed": retime,
     }
     if refine_crash:
         fidelity["refine_error"] = refine_crash
     bounds_ok = abs(nominal.shortfall_mm) <= MAX_SHORTFALL_MM and nominal.penetration_mm <= MAX_PENETRATION_MM
     fidelity["within_bounds"] = bool(bounds_ok)
     stable = refine is None or abs(refine["shift"]) <= MAX_REFINE_SHIFT
+    steady = retime is None or abs(retime["shift"]) <= MAX_REFINE_SHIFT
     why = []
     if nominal.outcome == "unstable":  # the fingers never met the part where it was designed to be
         why.append(f"the part does not rest on the table in the design's pose: at the nominal pose it moved "
@@ -257,9 +225,13 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         why.append(f"they sink {nominal.penetration_mm:.2f} mm into the part (bound {MAX_PENETRATION_MM} mm)")
     if not stable:
         why.append(f"a twice finer geometry moves the success rate by {100 * refine['shift']:+.0f} points")
+    if not steady:
+        why.append(f"half the timestep ({1000 * retime['timestep_s']:g} ms, the contacts' time constant halved with it) "
+                   f"moves the success rate by {100 * retime['shift']:+.0f} points; verify with --timestep "
+                   f"{1000 * retime['timestep_s']:g} (and less, until a half step no longer does)")
     if refine_crash:
-        why.append("the twice finer geometry could not be simulated (MuJoCo crashed on it: its contacts overflow the "
-                   f"{opts.settings.arena_mb} MB arena), so the figures of the base geometry are not confirmed")
+        why.append("the twice finer geometry or timestep could not be simulated (MuJoCo crashed on it: its contacts "
+                   f"overflow the {opts.settings.arena_mb} MB arena), so the figures of the base geometry are not confirmed")
     if why:
         verdict = "inconclusive"
     else:
@@ -322,21 +294,28 @@ def _mujoco_version() -> str:
     return mujoco.__version__
 
 
-def _refine(inp, opts, force, spec, errors, results, workers, step=None) -> dict:
-    """The first ``refine_trials`` trials again with a twice finer collision geometry."""
-    part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
-                             (_error_mm(opts, inp), opts.pose_error_deg), step, opts.settings.tips_as)
-    sc = build(inp, part, fingers, opts.settings, force)
+def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=None) -> dict:
+    """The first ``refine_trials`` trials again with a twice finer collision geometry, or with the
+    ``base`` geometry (part, fingers) and half the timestep and the contacts' time constant (which
+    MuJoCo wants at 2 timesteps at least): the same model, integrated twice finer."""
+    s = opts.settings
+    if base is None:
+        part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
+                                 (_error_mm(opts, inp), opts.pose_error_deg), step, s.tips_as)
+    else:
+        (part, fingers), s = base, replace(s, timestep_s=s.timestep_s / 2, solref=(s.solref[0] / 2, s.solref[1]))
+    sc = build(inp, part, fingers, s, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
-    store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
-    fine, _, _ = _simulate(sc, spec, opts.settings, force, workers, jobs, [], store)
+    store = memo.Store(memo.key(sc, spec, s, force) if opts.reuse else None)
+    fine, _, _ = _simulate(sc, spec, s, force, workers, jobs, [], store)
     store.save()
-    base = [r.outcome == "success" for r in results[1:1 + len(fine)]]
+    was = [r.outcome == "success" for r in results[1:1 + len(fine)]]
     finer = [r.outcome == "success" for r in fine]
     n = max(len(fine), 1)
-    return {"error_mm": opts.error_mm / 2, "trials": len(fine), "success_rate": sum(finer) / n,
-            "base_success_rate": sum(base) / n, "shift": (sum(finer) - sum(base)) / n,
-            "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers])}
+    return {"error_mm": opts.error_mm / (2 if base is None else 1), "timestep_s": s.timestep_s, "trials": len(fine),
+            "success_rate": sum(finer) / n, "base_success_rate": sum(was) / n, "shift": (sum(finer) - sum(was)) / n,
+            "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers]),
+            "outcomes": [r.outcome for r in fine]}
 
 
 def _margins(ramps, breaks, inp, held: bool = True) -> dict:
@@ -389,4 +368,4 @@ def _frame(sc, spec, settings, force) -> bytes | None:
         return None
 
 
-__all__ = ["VerifyOptions", "Verification", "verify", "wilson_lower", "asdict", "replace"]
+__all__ = ["VerifyOptions", "Verification", "verify", "wilson_lower", "geometry", "asdict", "replace"]
