@@ -26,6 +26,7 @@ from .options import die_with_parent
 from .output import outdir
 
 GRACE_S = 5.0
+PARENT_AFTER_S = 1.0  #: the supervisor's hard stop comes this long after the child's watchdog
 
 _REPORT_LOCK = threading.Lock()
 _reported = False
@@ -208,7 +209,9 @@ def supervise(seconds: float, work, guard) -> int:
             pass
 
     old = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
-    stop_at = time.monotonic() + seconds + GRACE_S
+    # a moment after the child's own watchdog (seconds + GRACE_S from its start): where that can run, the
+    # child says it and exits itself, and the two never both print the line
+    stop_at = time.monotonic() + seconds + GRACE_S + PARENT_AFTER_S
     why = ""
     try:
         while True:
@@ -249,6 +252,8 @@ def supervise(seconds: float, work, guard) -> int:
         for line in bytes(announced).splitlines():
             if not line.startswith(STAGE_PREFIX):
                 shutil.rmtree(os.fsdecode(line), ignore_errors=True)
+    if why == "timeout" and code == int(ExitCode.TIMEOUT):  # the child's watchdog got there first, and said so
+        return code
     if why == "timeout":
         stages = [ln[len(STAGE_PREFIX):] for ln in bytes(announced).splitlines() if ln.startswith(STAGE_PREFIX)]
         stage = stages[-1].decode(errors="replace") if stages else ""
