@@ -29,12 +29,13 @@ def main(argv=None) -> int:
 
     from gafd_cad.verify import scene, trial
     from gafd_cad.verify.inputs import from_folder
-    from gafd_cad.verify.stage import geometry
+    from gafd_cad.verify.stage import GROOVE_PART_FINER, geometry
 
     inp = from_folder(args.out)
     tips_as = "cells" if args.finger_cells else "hfield"
     t = time.perf_counter()
-    part, fingers = geometry(inp, 0.2, 0.5, (2 * inp.position_error_mm, 5.0), tips_as=tips_as)
+    part, fingers = geometry(inp, 0.2, 0.5, (2 * inp.position_error_mm, 5.0), tips_as=tips_as,
+                             part_error_mm=0.2 / (GROOVE_PART_FINER if inp.grooved else 1))
     print(f"geometry {time.perf_counter() - t:.1f} s: part {len(part.pieces)} pieces; fingers "
           + ", ".join(f"{f.name} {len(f.pieces)} pieces, height fields {[h.heights.shape for h in f.hfields]} at "
                       f"{[round(h.spacing_mm, 3) for h in f.hfields]} mm" for f in fingers))

@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     totals = []
     for folder in args.folders:
         inp = from_folder(folder)
-        base = VerifyOptions(trials=args.k)
+        base = VerifyOptions(trials=args.k).resolved(inp.grooved)  # the stage's timestep and part cells for this design
         force = max(inp.grip_force_min_n, inp.payload_force_n)
         jobs = list(enumerate(_errors(base, inp)))
         times = {}
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
             s = replace(base.settings, tips_as=mode)
             t = time.perf_counter()
             part, fingers = geometry(inp, base.error_mm, base.coarse_error_mm, (_error_mm(base, inp), 5.0),
-                                     tips_as=mode)
+                                     tips_as=mode, part_error_mm=base.part_error_mm)
             t_geom = time.perf_counter() - t
             pick = Pick(build(inp, part, fingers, s, force).model(), PickSpec.of(inp), s, force)
             t = time.perf_counter()

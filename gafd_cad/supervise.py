@@ -252,9 +252,9 @@ def supervise(seconds: float, work, guard) -> int:
         for line in bytes(announced).splitlines():
             if not line.startswith(STAGE_PREFIX):
                 shutil.rmtree(os.fsdecode(line), ignore_errors=True)
-    if why == "timeout" and code == int(ExitCode.TIMEOUT):  # the child's watchdog got there first, and said so
-        return code
     if why == "timeout":
+        if code == int(ExitCode.TIMEOUT):  # the child's watchdog got there first, and said so
+            return code
         stages = [ln[len(STAGE_PREFIX):] for ln in bytes(announced).splitlines() if ln.startswith(STAGE_PREFIX)]
         stage = stages[-1].decode(errors="replace") if stages else ""
         print(f"gafd-cad: error: {timeout_message(seconds, stage)}", file=sys.stderr, flush=True)

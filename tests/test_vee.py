@@ -109,6 +109,10 @@ def test_a_grooved_design_verifies_with_exact_tip_cells(ball_vee):
     assert v["settings"]["timestep_s"] == pytest.approx(0.000125) and v["settings"]["solref"][0] == pytest.approx(0.00025)
     fingers = [b for b in v["fidelity"]["bodies"] if b["name"].startswith("finger")]
     assert len(fingers) == 2 and all(b["tips_as"] == "cells" and b["hfields"] == 0 and b["cells"] > 50 for b in fingers)
+    # the part's cells 4 times finer than the fingers' (a round part rolls on its cells' facets in a V)
+    part, = [b for b in v["fidelity"]["bodies"] if b["name"] == "part"]
+    assert v["fidelity"]["part_error_mm"] == pytest.approx(v["fidelity"]["error_mm"] / 4) == pytest.approx(0.05)
+    assert 0 < part["error_mm"] <= 0.05
     nominal = v["trial_results"][0]
     assert nominal["outcome"] == "success" and v["fidelity"]["within_bounds"]
     assert abs(nominal["shortfall_mm"]) <= 0.3 and nominal["penetration_mm"] <= 0.2

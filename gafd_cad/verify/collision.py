@@ -31,14 +31,16 @@ def regions(inp: SimInputs, error=(2.0, 5.0), margin: float = 1.0) -> list[tuple
     return out
 
 
-def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error=(2.0, 5.0), step=None,
-             tips_as: str = "hfield"):
-    """The collision bodies of the part and the fingers; ``step()`` after each (a progress bar:
-    on a machined part each can take a minute)."""
-    # a V-groove holds a round part on lines of contact, where a facet of the part's cells as deep as their
-    # error is a flat it rolls onto (the cylinder in grooves turned 4 deg in 3 of 12 picks at 0.2 mm, in
-    # none at 0.05 mm): where the tips are grooved, the part's cells are 4 times finer
-    part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error), error_mm / (4 if inp.grooved else 1))
+def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error, step=None, *, tips_as: str,
+             part_error_mm: float | None = None):
+    """The collision bodies of the part and the fingers (``tips_as``: "hfield" or "cells", a
+    resolved :class:`SimSettings`'s; the part's cells within ``part_error_mm``, None:
+    ``error_mm``, see ``VerifyOptions.resolved``); ``step()`` after each (a progress bar: on a
+    machined part each can take a minute)."""
+    if tips_as not in ("hfield", "cells", "columns"):
+        raise ValueError(f"tips_as {tips_as!r}: resolve 'auto' first (VerifyOptions.resolved)")
+    part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error),
+                            error_mm if part_error_mm is None else part_error_mm)
     if step:
         step()
     fingers = []

@@ -44,7 +44,10 @@ def load_scene(out: Path) -> tuple[Scene, PickSpec, float, SimSettings]:
         doc = json.loads((sim / "pick.json").read_text())
         spec = PickSpec(**{**doc["spec"], "jaw_range_mm": tuple(doc["spec"]["jaw_range_mm"]),
                            "com_C": tuple(doc["spec"]["com_C"])})
-        settings = SimSettings(**{k: tuple(v) if isinstance(v, list) else v for k, v in doc["settings"].items()})
+        # the settings as the verify that wrote them resolved them: an older file lacks groove_timestep_s, whose
+        # default would put the grooves' timestep on a scene built at its own
+        settings = SimSettings(**{"groove_timestep_s": None,
+                                  **{k: tuple(v) if isinstance(v, list) else v for k, v in doc["settings"].items()}})
         force = float(doc["grip_force_n"])
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as e:
         raise ConfigError(f"{sim / 'pick.json'} is damaged ({e.__class__.__name__}); run gafd-cad verify {out} "

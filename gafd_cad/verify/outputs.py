@@ -164,7 +164,10 @@ def section(v) -> str:
                          + (f"; half the timestep: {100 * f['retimed']['success_rate']:.0f} %" if f.get("retimed") else "")),
             ("engine", f"{s['engine']} {s['version']}, timestep {s['settings']['timestep_s'] * 1000:g} ms, "
                        f"{s['settings']['cone']} cone, impratio {s['settings']['impratio']:g}, noslip "
-                       f"{s['settings']['noslip_iterations']}; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)")]
+                       f"{s['settings']['noslip_iterations']}; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)"
+                       + "".join(f", {label} {f[k]['seconds']:.0f} s of it" for k, label in
+                                 (("refined", "the finer geometry"), ("retimed", "half the timestep"))
+                                 if (f.get(k) or {}).get("seconds") is not None))]
     if s.get("nominal") == "unstable":  # the fingers never reached the part: nothing to measure them by
         rows = [(a, "not measured: the part did not stay where the design put it" if a == "fidelity" else b)
                 for a, b in rows]

@@ -35,6 +35,8 @@ MAX_SHORTFALL_MM = 0.3
 MAX_PENETRATION_MM = 0.2
 #: a finer geometry may move the success rate by this much before the verdict is inconclusive
 MAX_REFINE_SHIFT = 0.10
+#: where the tips are V-grooved, the part's cells are this many times finer (VerifyOptions.resolved)
+GROOVE_PART_FINER = 4
 FAILURES = ("not_lifted", "dropped", "slipped", "clash", "unstable")
 
 
@@ -50,6 +52,8 @@ class VerifyOptions:
     grip_force_n: float | None = None
     error_mm: float = 0.2  # the collision geometry's error where fingers and part meet
     coarse_error_mm: float = 0.5  # elsewhere
+    #: the part's cells' error there (None: ``error_mm``, and a quarter of it for V-grooved tips: see :meth:`resolved`)
+    part_error_mm: float | None = None
     refine_trials: int = 10  # trials rerun with a twice finer geometry
     margins: bool = True
     workers: int = 0
@@ -58,6 +62,16 @@ class VerifyOptions:
     #: study: an oily part, or 0 for what the fingers' shape alone holds, which is what form closure claims)
     friction: float | None = None
     settings: SimSettings = field(default_factory=SimSettings)
+
+    def resolved(self, grooved: bool) -> "VerifyOptions":
+        """These options for a design (``grooved``: with V-grooved tips), every rule for grooves in
+        one place: the settings' tips and timestep (:meth:`SimSettings.resolved`), and the part's
+        cells ``GROOVE_PART_FINER`` times finer, since a groove holds a round part on lines of
+        contact, where a facet of its cells as deep as their error is a flat it rolls onto (the
+        cylinder in grooves turned 4 deg in 3 of 12 picks at 0.2 mm, in none at 0.05 mm)."""
+        part = self.part_error_mm if self.part_error_mm is not None else \
+            self.error_mm / (GROOVE_PART_FINER if grooved else 1)
+        return replace(self, settings=self.settings.resolved(grooved), part_error_mm=part)
 
 
 @dataclass(frozen=True)
@@ -139,7 +153,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     design_mu = inp.mu
     if opts.friction is not None:
         inp = replace(inp, mu=float(opts.friction))
-    opts = replace(opts, settings=opts.settings.resolved(inp.grooved))
+    opts = opts.resolved(inp.grooved)
 
     hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
@@ -150,7 +164,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
         step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
         part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
-                                 step, opts.settings.tips_as)
+                                 step, tips_as=opts.settings.tips_as,
+                                 part_error_mm=opts.part_error_mm)
         sc = build(inp, part, fingers, opts.settings, force)
         bodies = [part] + fingers
     else:
@@ -198,6 +213,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
             refine_crash = str(e)
     fidelity = {
         "geometry_error_mm": max(b.error_mm for b in bodies) if bodies else None,
+        "error_mm": opts.error_mm, "part_error_mm": opts.part_error_mm,  # the bounds asked of the cells (measured: bodies)
         "shortfall_mm": nominal.shortfall_mm, "penetration_mm": nominal.penetration_mm,
         "overlap_at_contacts_mm": overlap,  # each finger's geometry into the part's, the jaws at the contacts
         "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
@@ -298,10 +314,11 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     """The first ``refine_trials`` trials again with a twice finer collision geometry, or with the
     ``base`` geometry (part, fingers) and half the timestep and the contacts' time constant (which
     MuJoCo wants at 2 timesteps at least): the same model, integrated twice finer."""
-    s = opts.settings
+    s, t0 = opts.settings, time.perf_counter()
     if base is None:
         part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
-                                 (_error_mm(opts, inp), opts.pose_error_deg), step, s.tips_as)
+                                 (_error_mm(opts, inp), opts.pose_error_deg), step, tips_as=s.tips_as,
+                                 part_error_mm=opts.part_error_mm / 2)
     else:
         (part, fingers), s = base, replace(s, timestep_s=s.timestep_s / 2, solref=(s.solref[0] / 2, s.solref[1]))
     sc = build(inp, part, fingers, s, force)
@@ -315,7 +332,7 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     return {"error_mm": opts.error_mm / (2 if base is None else 1), "timestep_s": s.timestep_s, "trials": len(fine),
             "success_rate": sum(finer) / n, "base_success_rate": sum(was) / n, "shift": (sum(finer) - sum(was)) / n,
             "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers]),
-            "outcomes": [r.outcome for r in fine]}
+            "outcomes": [r.outcome for r in fine], "seconds": round(time.perf_counter() - t0, 3)}
 
 
 def _margins(ramps, breaks, inp, held: bool = True) -> dict:
