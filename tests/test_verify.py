@@ -234,6 +234,23 @@ def test_verify_a_corrupt_scene(verified, tmp_path):
     assert not list(out.glob(".verify-*"))
 
 
+def test_an_older_scene_keeps_the_timestep_it_was_written_with(verified, tmp_path):
+    """A pick.json from before the grooves' own timestep has no groove_timestep_s: --use-scene runs its
+    scene at the timestep written there, grooved tips or not (the default would have said 0.125 ms)."""
+    from gafd_cad.verify.folder import load_scene
+
+    out = tmp_path / "older"
+    shutil.copytree(verified, out)
+    doc = json.loads((out / "sim" / "pick.json").read_text())
+    doc["settings"].pop("groove_timestep_s", None)
+    (out / "sim" / "pick.json").write_text(json.dumps(doc))
+    _, _, _, s = load_scene(out)
+    assert s.groove_timestep_s is None
+    for grooved in (False, True):
+        assert s.resolved(grooved).timestep_s == pytest.approx(doc["settings"]["timestep_s"])
+        assert s.resolved(grooved).solref[0] == pytest.approx(doc["settings"]["solref"][0])
+
+
 def test_verify_a_part_too_heavy_for_the_gripper(verified, tmp_path):
     out = tmp_path / "heavy"
     shutil.copytree(verified, out)
@@ -411,3 +428,27 @@ def test_verify_mu_is_checked(tmp_path):
     out = tmp_path / "o"
     one_line_error(run_cli("verify", out, "--mu", "-0.2"), 2, r"--mu: expected a number >= 0", out)
     one_line_error(run_cli("verify", out, "--mu", "0", "--use-scene"), 2, r"--mu does not apply to --use-scene", out)
+
+
+def test_the_design_run_verifies_the_fingers_its_step_files_hold(tmp_path):
+    """The design run verifies its fingers as ``gafd-cad verify OUT`` will read them from their
+    STEP files: the same collision geometry's key (the solid's signature) and mass, so a later
+    verify of the folder reuses the run's geometry and picks.  On the cube the fingers in memory
+    and read back differ (STEP keeps poles to about 1e-7 mm): the signature then differed."""
+    from gafd_cad import cli, cliargs, pipeline
+    from gafd_cad.verify.fingerprint import signature
+    from gafd_cad.verify.inputs import from_design, from_folder
+
+    out = tmp_path / "cube"
+    args = cliargs.build_parser().parse_intermixed_args([str(PARTS / "cube_20.step"), "--no-verify", "--no-html",
+                                                         "-q", "-o", str(out)])
+    parts, args.gripper = cliargs.split_inputs(args.inputs)
+    args.part = parts[0][0]
+    r = pipeline.run(cli.options_from(args))
+    a = from_design(r.arrangement, r.design, r.arrangement.finger_material.density_g_cm3)
+    b = from_folder(out)
+    assert [f.name for f in a.fingers] == [f.name for f in b.fingers] == ["finger_1", "finger_2"]
+    for x, y in zip(a.fingers, b.fingers):
+        assert signature(x.solid) == signature(y.solid)
+        assert x.mass_kg == y.mass_kg
+    assert signature(a.part_solid) == signature(b.part_solid) and a.mass_kg == b.mass_kg

@@ -91,13 +91,33 @@ def _outer(solid):
     return heal.outer_solid(solid)
 
 
+def as_shipped(solid_C, frame_C):
+    """A finger as its STEP file gives it back (``gafd-cad verify OUT`` reads that file): written in
+    its mounting frame and read again.  STEP keeps B-spline poles to about 1e-7 mm, which moved a
+    face's area by 1e-5 of it on the corpus ring's pad finger: enough that the design run's
+    verification and a later ``gafd-cad verify`` of its folder built different collision geometry
+    and shared no cached pick (the second took 81 % of the first's time)."""
+    import tempfile
+
+    from ..occ import step, topo, transform
+
+    frame = np.asarray(frame_C, float)
+    local = transform.transformed(solid_C, np.linalg.inv(frame))
+    with tempfile.TemporaryDirectory(prefix="gafd-finger-") as d:
+        path = Path(d) / "finger.step"
+        step.write_step([step.Component("finger", local, (0.5, 0.5, 0.5))], path)
+        solids = topo.subshapes(step.read_step(path).shape, "solid")
+    return transform.transformed(solids[0], frame) if len(solids) == 1 else solid_C
+
+
 def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:
-    """The record of a design made in this run."""
+    """The record of a design made in this run, its fingers as their STEP files will hold them."""
     m, com, inertia = mass_properties(design.part_C, arr.part_material.density_g_cm3)
     fingers = []
     for b in design.fingers:
-        fm, _, _ = mass_properties(b.solid, finger_density_g_cm3)
-        fingers.append(SimFinger(b.params.name, b.params.jaw, b.solid, tuple(b.params.tips), fm,
+        solid = as_shipped(b.solid, b.params.mount_frame_C)
+        fm, _, _ = mass_properties(solid, finger_density_g_cm3)
+        fingers.append(SimFinger(b.params.name, b.params.jaw, solid, tuple(b.params.tips), fm,
                                  (np.asarray(b.params.plate.lo), np.asarray(b.params.plate.hi))))
     lay, g = design.layout, arr.gripper
     pl = design.payload
