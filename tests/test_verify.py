@@ -29,6 +29,26 @@ def _pick(inp, force, tips_as="hfield"):
     return trial.Pick(sc.model(), trial.PickSpec.of(inp), s, force)
 
 
+def test_a_full_arena_makes_the_verdict_inconclusive():
+    """Once its arena is full MuJoCo drops contacts and goes on, so the outcome is not physics (the
+    corpus machined block's picks made 18,000 contacts and overflowed 256 MB): a pick counts the
+    steps it overflowed and the verdict says its figures cannot be trusted; where MuJoCo stops
+    instead (its stack in the arena), one line names it, not a traceback."""
+    from gafd_cad.errors import GeometryError
+    from gafd_cad.verify.stage import VerifyOptions, verify
+
+    inp = box_grasp(size=(20.0, 100.0, 40.0), tip=(60.0, 30.0), mu=0.5)  # wide pads flat on the box: many contacts
+    opts = VerifyOptions(trials=0, refine_trials=0, margins=False, grip_force_n=3.0, reuse=False, workers=1)
+    ok = verify(inp, opts)
+    assert ok.summary["arena_full"] == 0 and ok.trials[0].overflow == 0 and "arena" not in ok.summary["inconclusive_reason"]
+    assert ok.summary["verdict"] in ("pass", "fail")
+    full = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=1)))
+    assert full.trials[0].overflow > 0 and full.summary["arena_full"] == 1 and full.summary["verdict"] == "inconclusive"
+    assert "1 MB arena was full in 1 simulated pick" in full.summary["inconclusive_reason"]
+    with pytest.raises(GeometryError, match=r"MuJoCo crashed .* stops \(mj_stackAlloc: out of memory.* 0.1 MB arena"):
+        verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=0.1)))
+
+
 @pytest.mark.parametrize("tips_as", ["hfield", "cells"])
 def test_pads_at_the_centre_of_mass_slip_at_weight_over_two_mu(tips_as):
     """Hand physics: two flat pads hold a box by friction alone until 2 mu F < m g, with the

@@ -37,6 +37,8 @@ class TrialResult:
     seconds: float
     alone_mm: float = 0.0  # how far the part moved on the table before the hand first touched it
     alone_deg: float = 0.0  # and turned
+    #: steps at which MuJoCo's arena was full, so it dropped contacts (or constraints): not physics then
+    overflow: int = 0
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -69,7 +69,7 @@ class SimSettings:
     tips_as: str = "auto"
     #: MuJoCo's per-model arena: a part resting on many cells makes many contacts, and a wrapped
     #: (--closure form) fingertip many more; MuJoCo 4.0.1 crashes once they overflow it
-    arena_mb: int = 256
+    arena_mb: float = 256
     #: the timestep for a design with V-grooved tips (None: ``timestep_s`` there too). A round part
     #: held on the groove's lines of contact turns about its axis in the hand by an integration
     #: drift that shrinks with the step (the corpus bolt in grooves, 12 picks: all slipped, 3.2 to 13 deg,
@@ -256,7 +256,7 @@ def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_
         equalities.append(f'<weld name="fixture" body1="world" body2="part" active="false" solref="{r[0]:g} 1"/>')
     xml = f"""<mujoco model="gafd-cad verification">
   <compiler angle="radian" autolimits="true"/>
-  <size memory="{s.arena_mb}M"/>
+  <size memory="{round(s.arena_mb * 1024)}K"/>
   <option timestep="{s.timestep_s:g}" integrator="{s.integrator}" cone="{s.cone}" impratio="{s.impratio:g}"
           noslip_iterations="{s.noslip_iterations}" iterations="{s.solver_iterations}">
     <flag nativeccd="{'enable' if s.ccd_native else 'disable'}"/>

@@ -245,9 +245,13 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         why.append(f"half the timestep ({1000 * retime['timestep_s']:g} ms, the contacts' time constant halved with it) "
                    f"moves the success rate by {100 * retime['shift']:+.0f} points; verify with --timestep "
                    f"{1000 * retime['timestep_s']:g} (and less, until a half step no longer does)")
+    full = sum(r.overflow > 0 for r in results) + sum(x["overflowed"] for x in (refine, retime) if x)
+    if full:  # a full arena drops contacts: a part "dropped" then may only have lost them
+        why.append(f"MuJoCo's {opts.settings.arena_mb:g} MB arena was full in {full} simulated pick(s), so it dropped "
+                   f"contacts and their outcomes are not physics (a flat face on a fingertip makes thousands); report the part")
     if refine_crash:
         why.append("the twice finer geometry or timestep could not be simulated (MuJoCo crashed on it: its contacts "
-                   f"overflow the {opts.settings.arena_mb} MB arena), so the figures of the base geometry are not confirmed")
+                   f"overflow the {opts.settings.arena_mb:g} MB arena), so the figures of the base geometry are not confirmed")
     if why:
         verdict = "inconclusive"
     else:
@@ -266,6 +270,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
         "min_success": opts.min_success, "nominal": nominal.outcome, "fixture": bool(spec.fixture),
         "failures": {kind: sum(r.outcome == kind for r in runs) for kind in FAILURES},
+        "arena_full": sum(r.overflow > 0 for r in results),  # picks whose contacts overflowed MuJoCo's arena
         "margins": margins, "fidelity": fidelity, "verdict": verdict, "inconclusive_reason": "; ".join(why),
         "seconds": {"geometry": round(t_geom, 3), "trials": round(t_trials, 3),
                     "per_trial": round(t_trials / max(ran, 1) * workers, 3) if ran else None,
@@ -287,6 +292,8 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
     if todo:
         from concurrent.futures.process import BrokenProcessPool
 
+        import mujoco
+
         try:
             with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
                 for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
@@ -295,11 +302,12 @@ def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress
                     done += 1
                     if progress:
                         progress(done, len(jobs))
-        except BrokenProcessPool:
+        except (BrokenProcessPool, mujoco.FatalError) as e:  # a segfault, or MuJoCo's own stop (its stack in the arena)
             store.save()  # the picks that finished are kept
+            how = "segfaults" if isinstance(e, BrokenProcessPool) else f"stops ({str(e).strip().splitlines()[0]})"
             raise GeometryError(
                 f"MuJoCo crashed in a simulated pick of this design ({done} of {len(jobs)} runs finished; MuJoCo "
-                f"{_mujoco_version()} segfaults once a scene's contacts overflow its {settings.arena_mb} MB arena, as "
+                f"{_mujoco_version()} {how} once a scene's contacts overflow its {settings.arena_mb:g} MB arena, as "
                 f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
     return got[:len(trials)], got[len(trials):], len(todo)
 
@@ -332,7 +340,7 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     return {"error_mm": opts.error_mm / (2 if base is None else 1), "timestep_s": s.timestep_s, "trials": len(fine),
             "success_rate": sum(finer) / n, "base_success_rate": sum(was) / n, "shift": (sum(finer) - sum(was)) / n,
             "geometry_error_mm": max([part.error_mm] + [f.error_mm for f in fingers]),
-            "outcomes": [r.outcome for r in fine], "seconds": round(time.perf_counter() - t0, 3)}
+            "outcomes": [r.outcome for r in fine], "overflowed": sum(r.overflow > 0 for r in fine), "seconds": round(time.perf_counter() - t0, 3)}
 
 
 def _margins(ramps, breaks, inp, held: bool = True) -> dict:

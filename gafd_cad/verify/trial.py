@@ -38,6 +38,7 @@ class Pick:
         import mujoco
 
         self.mj = mujoco
+        mujoco.set_mju_user_warning(lambda msg: None)  # counted in mjData.warning, read after each pick, not printed
         self.m, self.inp, self.s, self.F = model, inp, s, grip_force_n
         self.d = mujoco.MjData(model)
         jid = {n: model.joint(n).id for n in ("hand_x", "hand_y", "hand_z", "hand_rx", "hand_ry", "hand_rz",
@@ -325,7 +326,11 @@ class Pick:
         f = np.array(forces) if forces else np.zeros(1)
         return TrialResult(index, err, outcome, float(rise), worst[0], worst[1], float(f.mean()),
                            float((f.max() - f.min()) / max(f.mean(), 1e-9)), shortfall, pen, time.perf_counter() - t0,
-                           alone_mm, float(alone_deg))
+                           alone_mm, float(alone_deg), self.overflow())
+
+    def overflow(self) -> int:
+        w = self.mj.mjtWarning
+        return int(sum(self.d.warning[int(k)].number for k in (w.mjWARN_CNSTRFULL, w.mjWARN_CONTACTFULL)))
 
     def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> float:
         """The force (N) or torque (N m) along ``direction`` (world) at which the held part slips
