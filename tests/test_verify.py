@@ -45,6 +45,7 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
     full = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=1)))
     assert full.trials[0].overflow > 0 and full.summary["arena_full"] == 1 and full.summary["verdict"] == "inconclusive"
     assert "1 MB arena was full in 1 simulated pick" in full.summary["inconclusive_reason"]
+    assert "--sim-tips cells" in full.summary["inconclusive_reason"]
     with pytest.raises(GeometryError, match=r"MuJoCo crashed .* stops \(mj_stackAlloc: out of memory.* 0.1 MB arena"):
         verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=0.1)))
 

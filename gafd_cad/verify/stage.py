@@ -248,7 +248,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     full = sum(r.overflow > 0 for r in results) + sum(x["overflowed"] for x in (refine, retime) if x)
     if full:  # a full arena drops contacts: a part "dropped" then may only have lost them
         why.append(f"MuJoCo's {opts.settings.arena_mb:g} MB arena was full in {full} simulated pick(s), so it dropped "
-                   f"contacts and their outcomes are not physics (a flat face on a fingertip makes thousands); report the part")
+                   f"contacts and their outcomes are not physics (a height-field tip makes up to 50 a part cell); verify with "
+                   f"--sim-tips cells (exact tip cells make a few)")
     if refine_crash:
         why.append("the twice finer geometry or timestep could not be simulated (MuJoCo crashed on it: its contacts "
                    f"overflow the {opts.settings.arena_mb:g} MB arena), so the figures of the base geometry are not confirmed")
