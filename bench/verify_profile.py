@@ -3,11 +3,17 @@ the nominal pick with MuJoCo's own timers (collision against the rest of the ste
 
     python bench/verify_profile.py OUT                 # a finished output folder
     python bench/verify_profile.py OUT --finger-cells  # the whole finger as exact cells, no height field
+    python bench/verify_profile.py OUT --contacts      # and where the pick's contacts peak, by pair
 
 ``--finger-cells`` builds each finger (tips included) as the octree's exact cells within 0.2 mm
 near the tips (``SimSettings(tips_as="cells")``, with MuJoCo's native CCD), the alternative to a
 height field; it reports the same figures, and the shortfall, to compare.  At the end of the pick
 it times one collision pass, and one with the height fields' contacts off.
+
+``--contacts`` counts the contacts after every step of the pick and, at their peak, groups them by
+the two bodies and the hand's geom type, with how many of the part's cells take part (MuJoCo makes
+at most 50 contacts a geom pair; a full arena drops the rest, TrialResult.overflow).  It makes the
+pick slower; its time is not the stage's.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", type=Path)
     ap.add_argument("--finger-cells", action="store_true")
+    ap.add_argument("--contacts", action="store_true", help="count the contacts step by step, grouped at the peak")
     args = ap.parse_args(argv)
 
     import mujoco
@@ -43,6 +50,9 @@ def main(argv=None) -> int:
     force = max(inp.grip_force_min_n, inp.payload_force_n)
     m = scene.build(inp, part, fingers, s, force).model()
     pick = trial.Pick(m, trial.PickSpec.of(inp), s, force)
+    counting = _Counting(mujoco, m) if args.contacts else None
+    if counting:
+        pick.mj = counting  # the pick steps through it
     t = time.perf_counter()
     r = pick.run(0, trial.PoseError(0.0, 0.0, 0.0))
     secs = time.perf_counter() - t
@@ -52,7 +62,51 @@ def main(argv=None) -> int:
           f"of {timer['STEP'].duration:.1f} s stepping; {pick.d.ncon} contacts at the end")
     print(f"one collision pass at the end: {_collision_ms(mujoco, m, pick.d):.3f} ms; with the height fields' "
           f"contacts off {_collision_ms(mujoco, m, pick.d, np.nonzero(m.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD)[0]):.3f} ms")
+    if counting:
+        print(f"contacts: peak {counting.peak} at t = {counting.at:.3f} s, mean {counting.total / max(counting.steps, 1):.0f} "
+              f"over {counting.steps} steps; the arena was full at {r.overflow} steps")
+        for (b1, b2, kind), (n, cells) in sorted(counting.groups.items(), key=lambda kv: -kv[1][0])[:8]:
+            print(f"  {n:6d}  {b1} x {b2} ({kind}), {cells} geom pairs")
     return 0
+
+
+class _Counting:
+    """MuJoCo's module with ``mj_step`` counting the contacts after each step, the peak grouped."""
+
+    def __init__(self, mujoco, m):
+        self._mj, self._m = mujoco, m
+        self.peak, self.at, self.total, self.steps, self.groups = 0, 0.0, 0, 0, {}
+
+    def __getattr__(self, name):
+        return getattr(self._mj, name)
+
+    def mj_step(self, m, d):
+        self._mj.mj_step(m, d)
+        n = int(d.ncon)
+        self.total, self.steps = self.total + n, self.steps + 1
+        if n > self.peak:
+            self.peak, self.at = n, float(d.time)
+            if n >= 1.1 * getattr(self, "_grouped_at", 0):  # regroup as the peak grows by a tenth
+                self._grouped_at = n
+                self.groups = self._group(d, n)
+
+    def _group(self, d, n):
+        import numpy as np
+
+        m, mj = self._m, self._mj
+        geoms = np.asarray(d.contact.geom[:n]).reshape(-1, 2)
+        bodies = m.geom_bodyid[geoms]
+        out: dict = {}
+        for (g1, g2), (b1, b2) in zip(geoms.tolist(), bodies.tolist()):
+            if b1 > b2:
+                g1, g2, b1, b2 = g2, g1, b2, b1
+            name1, name2 = mj.mj_id2name(m, mj.mjtObj.mjOBJ_BODY, b1), mj.mj_id2name(m, mj.mjtObj.mjOBJ_BODY, b2)
+            kind = "/".join(mj.mjtGeom(int(m.geom_type[g])).name[7:].lower() for g in (g1, g2))
+            key = (name1 or f"body {b1}", name2 or f"body {b2}", kind)
+            cnt, pairs = out.get(key, (0, set()))
+            pairs.add((g1, g2))
+            out[key] = (cnt + 1, pairs)
+        return {k: (c, len(p)) for k, (c, p) in out.items()}
 
 
 def _collision_ms(mujoco, m, d, off=(), n: int = 100) -> float:

@@ -33,3 +33,9 @@ def transformed(shape: TopoDS_Shape, pose: np.ndarray) -> TopoDS_Shape:
     if not b.IsDone():
         raise OccError("rigid transform of a shape failed")
     return b.Shape()
+
+
+def into_frame(shape: TopoDS_Shape, frame: np.ndarray) -> TopoDS_Shape:
+    """A copy of ``shape`` in the coordinates of ``frame`` (a rigid 4x4 pose of that frame): the
+    inverse of :func:`transformed` (a finger in its mounting frame, as its STEP file holds it)."""
+    return transformed(shape, np.linalg.inv(np.asarray(frame, dtype=float)))

@@ -27,12 +27,6 @@ JAW_RGB = (0.55, 0.55, 0.58)
 HOUSING_RGB = (0.35, 0.36, 0.40)
 
 
-def to_mount_frame(solid_C, frame_C: np.ndarray):
-    from ..occ import transform
-
-    return transform.transformed(solid_C, np.linalg.inv(np.asarray(frame_C)))
-
-
 def footprint_mm2(vertices: np.ndarray, triangles: np.ndarray) -> float:
     """Area of the projection on the plane normal to the approach (C's xy plane)."""
     return float(footprint(vertices, triangles).area)
@@ -92,7 +86,7 @@ def write_finger_files(tmp: Path, name: str, jaw: int, local, gripper_name: str,
 def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = TOL.clash_volume_mm3) -> list[dict]:
     """Each finger's STEP and STL in its mounting frame, after the last checks (one valid solid,
     no interference with the part); returns the report's finger entries."""
-    from ..occ import build, mesh, topo
+    from ..occ import build, mesh, topo, transform
 
     out = []
     lengths = design.layout.lengths(gripper)
@@ -102,7 +96,7 @@ def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = T
         overlap = build.common_volume(solid, design.part_C)
         if overlap > tol_mm3:
             raise OccError(f"{params.name} interferes with the workpiece by {overlap:.3g} mm3")
-        local = to_mount_frame(solid, params.mount_frame_C)
+        local = transform.into_frame(solid, params.mount_frame_C)
         name = params.name
         vol = write_finger_files(tmp, name, params.jaw, local, gripper.name, design.grasp.id)
         p, s = inside(tmp, f"{name}.step"), inside(tmp, f"{name}.stl")
@@ -116,19 +110,17 @@ def write_fingers(tmp: Path, design, gripper, density: float, tol_mm3: float = T
 
 
 def write_assembly(tmp: Path, design, arr, name: str = "assembly.step") -> Path:
-    from ..occ import build, step
+    from ..occ import build, step, transform
 
     M = design.pose.matrix_C_to_W()
     comps = [step.Component("workpiece", arr.part.solid, PART_RGB)]
     for b in design.fingers:
         params = b.params
-        local = to_mount_frame(b.solid, params.mount_frame_C)
+        local = transform.into_frame(b.solid, params.mount_frame_C)
         comps.append(step.Component(params.name, local, FINGER_RGB[params.jaw], M @ np.asarray(params.mount_frame_C)))
     for box in design.layout.boxes(arr.gripper):
         centre = (box.lo + box.hi) / 2
         if box.mesh is not None:  # the vendor's mesh, as a solid
-            from ..occ import transform
-
             shift = np.eye(4)
             shift[:3, 3] = -centre
             shape = transform.transformed(box.solid_C(), shift)

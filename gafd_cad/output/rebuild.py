@@ -69,7 +69,7 @@ def rebuild(params_path: Path, out: Path, force: bool = False) -> dict:
     members = _members(doc, params_path)
     solids_C = [build_finger(f, part_C, grown, [_member_tool(m, f, clearance) for m in members]).solid
                 for f in fingers]
-    built = [(f, export.to_mount_frame(s, f.mount_frame_C)) for f, s in zip(fingers, solids_C)]
+    built = [(f, transform.into_frame(s, f.mount_frame_C)) for f, s in zip(fingers, solids_C)]
     check = _clash_check(doc, params_path, gripper, fingers, solids_C, part_C, M)
     clash_doc = export.motion_document(doc["grasp"]["id"], check, [])
     clashing = [p for p in check.pairs if p.verdict == Verdict.CLASH]

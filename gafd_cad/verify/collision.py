@@ -37,7 +37,7 @@ def geometry(inp: SimInputs, error_mm: float, coarse_error_mm: float, pose_error
     resolved :class:`SimSettings`'s; the part's cells within ``part_error_mm``, None:
     ``error_mm``, see ``VerifyOptions.resolved``); ``step()`` after each (a progress bar: on a
     machined part each can take a minute)."""
-    if tips_as not in ("hfield", "cells", "columns"):
+    if tips_as not in pieces.TIPS_AS:
         raise ValueError(f"tips_as {tips_as!r}: resolve 'auto' first (VerifyOptions.resolved)")
     part = pieces.part_body("part", inp.part_solid, regions(inp, pose_error),
                             error_mm if part_error_mm is None else part_error_mm)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..design.finger import FingerParams, TipParams
 from ..design.jaws import Box, gripper_boxes
-from ..errors import ConfigError, InputError
+from ..errors import ConfigError, InputError, OccError
 from ..kinds import GraspType
 
 
@@ -101,13 +101,14 @@ def as_shipped(solid_C, frame_C):
 
     from ..occ import step, topo, transform
 
-    frame = np.asarray(frame_C, float)
-    local = transform.transformed(solid_C, np.linalg.inv(frame))
+    local = transform.into_frame(solid_C, frame_C)
     with tempfile.TemporaryDirectory(prefix="gafd-finger-") as d:
         path = Path(d) / "finger.step"
         step.write_step([step.Component("finger", local, (0.5, 0.5, 0.5))], path)
         solids = topo.subshapes(step.read_step(path).shape, "solid")
-    return transform.transformed(solids[0], frame) if len(solids) == 1 else solid_C
+    if len(solids) != 1:  # gafd-cad verify of the folder would refuse that file (from_folder)
+        raise OccError(f"a finger written to STEP came back as {len(solids)} solids, not one")
+    return transform.transformed(solids[0], np.asarray(frame_C, float))
 
 
 def from_design(arr, design, finger_density_g_cm3: float) -> SimInputs:

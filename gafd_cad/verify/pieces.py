@@ -39,6 +39,8 @@ from .hulls import bulge_mm, clip_outside, dense_bulge_mm, hull
 log = logging.getLogger(__name__)
 
 FORMAT = 1  # bump when the pieces for the same inputs change
+#: how a scene may give a fingertip (SimSettings.tips_as once resolved: its "auto" is not one)
+TIPS_AS = ("hfield", "cells", "columns")
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from .inputs import SimInputs
-from .pieces import Body, HField
+from .pieces import TIPS_AS, Body, HField
 
 #: C (mm) -> world (m): x stays, y and z turn over (a half turn about x)
 FLIP = np.diag([1.0, -1.0, -1.0])
@@ -184,7 +184,7 @@ class Scene:
 
 def build(inp: SimInputs, part: Body, fingers: list[Body], s: SimSettings, grip_force_n: float) -> Scene:
     """The scene of one design, the fingers at the grasp pose (their joints at 0)."""
-    if s.tips_as not in ("hfield", "cells", "columns"):
+    if s.tips_as not in TIPS_AS:
         raise ValueError(f"tips_as {s.tips_as!r}: resolve 'auto' first (SimSettings.resolved)")
     assets, geoms = {}, {}
     mesh_xml, hfield_xml = [], []
