@@ -44,7 +44,8 @@ def main(argv=None) -> int:
     from gafd_cad.verify import memo
     from gafd_cad.verify.inputs import from_folder
     from gafd_cad.verify.scene import build
-    from gafd_cad.verify.stage import VerifyOptions, _error_mm, _errors, _simulate, geometry
+    from gafd_cad.verify.pool import simulate
+    from gafd_cad.verify.stage import VerifyOptions, _error_mm, _errors, geometry
     from gafd_cad.verify.trial import PickSpec
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -100,7 +101,7 @@ def main(argv=None) -> int:
         part, fingers = geometry(inp, err, base.coarse_error_mm * err / e0, pe, tips_as=s.tips_as, part_error_mm=perr)
         sc = build(inp, part, fingers, s, force)
         t = time.perf_counter()
-        res, _, _ = _simulate(sc, spec, s, force, 2, jobs, [], memo.Store(None))
+        res, _, _ = simulate(sc, spec, s, force, 2, jobs, [], memo.Store(None))
         secs = time.perf_counter() - t
         t_base = t_base or secs
         for rr in res:

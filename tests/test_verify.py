@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import PARTS, one_line_error, run_cli
+from conftest import CORPUS, PARTS, one_line_error, run_cli
 from simparts import box_grasp
 
 from gafd_cad.verify import scene, trial
-from gafd_cad.verify.stage import geometry, wilson_lower
+from gafd_cad.verify.stage import geometry
+from gafd_cad.verify.verdict import wilson_lower
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -42,12 +43,45 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
     ok = verify(inp, opts)
     assert ok.summary["arena_full"] == 0 and ok.trials[0].overflow == 0 and "arena" not in ok.summary["inconclusive_reason"]
     assert ok.summary["verdict"] in ("pass", "fail")
-    full = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=1)))
+    assert ok.summary["fidelity"]["tips_switched"] is None
+    full = verify(inp, replace(opts, settings=scene.SimSettings(tips_as="hfield", arena_mb=1)))
     assert full.trials[0].overflow > 0 and full.summary["arena_full"] == 1 and full.summary["verdict"] == "inconclusive"
     assert "1 MB arena was full in 1 simulated pick" in full.summary["inconclusive_reason"]
     assert "--sim-tips cells" in full.summary["inconclusive_reason"]
+    assert full.summary["fidelity"]["tips_switched"] is None  # the user asked for height fields
+    # left to the stage (tips "auto"), it tries the tips as exact cells itself; on these wide pads the cells make
+    # more contacts than the height fields (at 2 MB both overflow), so the height fields' picks stand, and it says so
+    tried = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=2)))
+    switch = tried.summary["fidelity"]["tips_switched"]
+    assert switch["arena_full"] == 1 and switch["cells_arena_full"] == 1 and switch["kept"] == "hfield", switch
+    assert tried.summary["settings"]["tips_as"] == "hfield" and tried.summary["verdict"] == "inconclusive"
+    assert "with the tips as exact cells they overflowed it in 1 pick" in tried.summary["inconclusive_reason"]
     with pytest.raises(GeometryError, match=r"MuJoCo crashed .* stops \(mj_stackAlloc: out of memory.* 0.1 MB arena"):
         verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=0.1)))
+
+
+MACHINED_BLOCK = CORPUS / "trimesh__featuretype.STEP"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not MACHINED_BLOCK.is_file(), reason=f"no {MACHINED_BLOCK.name} in the corpus at {CORPUS}")
+def test_tips_whose_height_fields_fill_the_arena_are_simulated_as_cells(tmp_path):
+    """The corpus machined block: a flat face of the part lies across finger_2's fine height field,
+    50 contacts a part cell, 16,000 in all, and MuJoCo's 256 MB arena is full, so the stage
+    simulates the tips as exact cells instead (the nominal pick first, before the rest run on the
+    height fields), says so, and the verdict no longer rests on dropped contacts."""
+    out = tmp_path / "out"
+    r = run_cli(MACHINED_BLOCK, "-o", out, "--trials", "0")
+    assert r.returncode == 0, r.stderr
+    v = json.loads((out / "verification.json").read_text())
+    switch = v["fidelity"]["tips_switched"]
+    assert switch["arena_full"] == 1 and switch["cells_arena_full"] == 0 and switch["kept"] == "cells", switch
+    assert v["settings"]["tips_as"] == "cells" and v["arena_full"] == 0 and v["trials"] == 0
+    assert v["nominal"] != "unstable" and "arena" not in v["inconclusive_reason"]
+    assert "<hfield" not in (out / "sim" / "scene.xml").read_text()  # the scene a user opens is the one simulated
+    assert "their height fields filled MuJoCo's arena in 1 pick(s), so the picks were simulated with them as exact " \
+           "cells" in r.stdout
+    assert "tips as cells" in (out / "report.html").read_text()
 
 
 @pytest.mark.parametrize("tips_as", ["hfield", "cells"])

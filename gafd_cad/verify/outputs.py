@@ -77,6 +77,8 @@ def lines(s: dict) -> list[str]:
         extra.append(f"friction {fr['mu']:g} (--mu; the design's is {fr['design_mu']:g})")
     if s.get("fixture"):
         extra.append("the part held in a fixture until the fingers closed (--fixture)")
+    if f.get("tips_switched"):
+        extra.append("tips as " + s["settings"]["tips_as"] + _switched(f["tips_switched"]))
     if s["verdict"] == "inconclusive":
         extra.append(s.get("inconclusive_reason", ""))
     if s.get("reused"):
@@ -138,6 +140,15 @@ def _svg_margins(m: dict) -> str:
     return f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}">{"".join(el)}</svg>'
 
 
+def _switched(sw) -> str:
+    """The engine row's words for the stage's own switch of the tips to exact cells."""
+    if not sw:
+        return ""
+    how = ("so the picks were simulated with them as exact cells" if sw.get("kept") == "cells" else
+           "and as exact cells " + ("MuJoCo crashed" if sw.get("error") else f"in {sw.get('cells_arena_full')} pick(s) too"))
+    return f" (their height fields filled MuJoCo's arena in {sw['arena_full']} pick(s), {how})"
+
+
 def section(v) -> str:
     """The report.html section, between :data:`BEGIN` and :data:`END`."""
     s = v.summary
@@ -164,7 +175,8 @@ def section(v) -> str:
                          + (f"; half the timestep: {100 * f['retimed']['success_rate']:.0f} %" if f.get("retimed") else "")),
             ("engine", f"{s['engine']} {s['version']}, timestep {s['settings']['timestep_s'] * 1000:g} ms, "
                        f"{s['settings']['cone']} cone, impratio {s['settings']['impratio']:g}, noslip "
-                       f"{s['settings']['noslip_iterations']}; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)"
+                       f"{s['settings']['noslip_iterations']}, tips as {s['settings']['tips_as']}" + _switched(f.get("tips_switched"))
+                       + f"; {s['seconds']['total']:.0f} s on {s['workers']} worker(s)"
                        + "".join(f", {label} {f[k]['seconds']:.0f} s of it" for k, label in
                                  (("refined", "the finer geometry"), ("retimed", "half the timestep"))
                                  if (f.get(k) or {}).get("seconds") is not None))]

@@ -15,26 +15,22 @@ from __future__ import annotations
 import logging
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from ..errors import GeometryError
-from ..options import die_with_parent, resolve_workers
+from ..options import resolve_workers
 from . import memo
 from .collision import geometry
 from .inputs import SimInputs
+from .pool import simulate
 from .scene import SimSettings, build
 from .trial import Pick, PickSpec, PoseError, TrialResult
+from .verdict import MAX_PENETRATION_MM, MAX_SHORTFALL_MM, reasons, wilson_lower, within_bounds
 
 log = logging.getLogger(__name__)
 
-#: fidelity bounds at the nominal pose (mm)
-MAX_SHORTFALL_MM = 0.3
-MAX_PENETRATION_MM = 0.2
-#: a finer geometry may move the success rate by this much before the verdict is inconclusive
-MAX_REFINE_SHIFT = 0.10
 #: where the tips are V-grooved, the part's cells are this many times finer (VerifyOptions.resolved)
 GROOVE_PART_FINER = 4
 FAILURES = ("not_lifted", "dropped", "slipped", "clash", "unstable")
@@ -83,14 +79,6 @@ class Verification:
     spec: PickSpec | None = None
 
 
-def wilson_lower(k: int, n: int, z: float = 1.959964) -> float:
-    """The Wilson score interval's lower end for k successes in n trials (95 %)."""
-    if n == 0:
-        return 0.0
-    p = k / n
-    return float((p + z * z / (2 * n) - z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n))
-
-
 def _counter(progress, total: int):
     """A step() that moves ``progress(done, total)`` on by one; None without a bar."""
     if progress is None:
@@ -102,33 +90,6 @@ def _counter(progress, total: int):
         done[0] += 1
         progress(done[0], total)
     return step
-
-
-_WORK: dict = {}
-
-
-def _init(xml: str, assets: dict, spec: PickSpec, settings: SimSettings, force: float) -> None:
-    import mujoco
-
-    die_with_parent()
-    _WORK["pick"] = Pick(mujoco.MjModel.from_xml_string(xml, assets), spec, settings, force)
-
-
-def _job(job):
-    kind, args = job
-    if kind == "trial":
-        i, err = args
-        return _WORK["pick"].run(i, err)
-    direction, torque, cap = args
-    return _WORK["pick"].breakaway(np.asarray(direction), torque, cap)
-
-
-def _pool(sc, spec, settings, force, workers):
-    import multiprocessing as mp
-
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init, initargs=(sc.xml, sc.assets, spec, settings,
-                                                                                     force))
 
 
 def _error_mm(opts: VerifyOptions, inp: SimInputs) -> float:
@@ -153,6 +114,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     design_mu = inp.mu
     if opts.friction is not None:
         inp = replace(inp, mu=float(opts.friction))
+    auto_tips = opts.settings.tips_as == "auto"
     opts = opts.resolved(inp.grooved)
 
     hand = shake_force(inp, opts.settings)
@@ -163,21 +125,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     if scene is None:
         passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
         step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
-        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
-                                 step, tips_as=opts.settings.tips_as,
-                                 part_error_mm=opts.part_error_mm)
-        sc = build(inp, part, fingers, opts.settings, force)
-        bodies = [part] + fingers
-    else:
-        sc, bodies = scene, []
-    try:
-        model = sc.model()  # compiled once here: an error is one line, not a worker's traceback
-    except ValueError as e:
-        raise GeometryError(f"MuJoCo cannot compile the scene of this design ({str(e).strip().splitlines()[0]}); "
-                            f"run with --no-verify, and report the part") from None
-    from .overlap import at_contacts
-
-    overlap = at_contacts(Pick(model, spec, opts.settings, force))
+    sc, bodies, overlap = _scene(inp, opts, force, spec, step, scene)
     t_geom = time.perf_counter() - t0
     errors = _errors(opts, inp)
     workers = max(1, min(resolve_workers(opts.workers), len(errors)))
@@ -195,8 +143,23 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
                     ramps.append((tuple(u), torque, cap))
     t1 = time.perf_counter()
     store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
-    results, breaks, ran = _simulate(sc, spec, opts.settings, force, workers, list(enumerate(errors)), ramps, store,
-                                     progress)
+    jobs = list(enumerate(errors))
+    switched = None
+    tips_may_switch = auto_tips and bool(bodies) and opts.settings.tips_as == "hfield"
+    # where a pick's tips' height fields fill the arena, the picks not yet started are dropped and all run on cells
+    results, breaks, ran = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress,
+                                    stop=(lambda r: r.overflow > 0) if tips_may_switch else None)
+    kept = ran  # of the picks simulated, those whose results stand
+    if tips_may_switch and any(r is not None and r.overflow > 0 for r in results):
+        switched, picked = _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers,
+                                     [r for r in results if r is not None], progress, geometry_progress)
+        ran += switched["ran"]
+        if picked:
+            opts, (sc, bodies, overlap, step, results, breaks) = picked
+            kept = switched["ran"]
+    if any(r is None for r in results + breaks):  # the height fields' picks stand: the dropped ones run now
+        results, breaks, more = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress)
+        ran, kept = ran + more, kept + more
     store.save()
     t_trials = time.perf_counter() - t1
     nominal, runs = results[0], results[1:]
@@ -218,41 +181,14 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "overlap_at_contacts_mm": overlap,  # each finger's geometry into the part's, the jaws at the contacts
         "max_shortfall_mm": MAX_SHORTFALL_MM, "max_penetration_mm": MAX_PENETRATION_MM,
         "bodies": [b.to_dict() for b in bodies], "refined": refine, "retimed": retime,
+        "tips_switched": switched,  # the tips as cells after their height fields overflowed the arena (None: not)
     }
     if refine_crash:
         fidelity["refine_error"] = refine_crash
-    bounds_ok = abs(nominal.shortfall_mm) <= MAX_SHORTFALL_MM and nominal.penetration_mm <= MAX_PENETRATION_MM
-    fidelity["within_bounds"] = bool(bounds_ok)
-    stable = refine is None or abs(refine["shift"]) <= MAX_REFINE_SHIFT
-    steady = retime is None or abs(retime["shift"]) <= MAX_REFINE_SHIFT
-    why = []
-    if nominal.outcome == "unstable":  # the fingers never met the part where it was designed to be
-        why.append(f"the part does not rest on the table in the design's pose: at the nominal pose it moved "
-                   f"{nominal.alone_mm:.0f} mm and turned {nominal.alone_deg:.0f} deg by itself before the hand "
-                   f"touched it (it rolls, topples or falls); design for a pose it rests in (--rest stable) or, "
-                   f"if a fixture holds it so, say it with --fixture")
-    elif abs(nominal.shortfall_mm) > MAX_SHORTFALL_MM:
-        worst = max(overlap, key=overlap.get, default=None)
-        at = f"; {worst}'s collision geometry overlaps the part's {overlap[worst]:.2f} mm at the designed contacts" \
-            if worst and overlap[worst] > MAX_SHORTFALL_MM else ""
-        why.append(f"the fingers stop {nominal.shortfall_mm:.2f} mm from the designed contacts (bound {MAX_SHORTFALL_MM} mm"
-                   f"{at})")
-    if nominal.penetration_mm > MAX_PENETRATION_MM:
-        why.append(f"they sink {nominal.penetration_mm:.2f} mm into the part (bound {MAX_PENETRATION_MM} mm)")
-    if not stable:
-        why.append(f"a twice finer geometry moves the success rate by {100 * refine['shift']:+.0f} points")
-    if not steady:
-        why.append(f"half the timestep ({1000 * retime['timestep_s']:g} ms, the contacts' time constant halved with it) "
-                   f"moves the success rate by {100 * retime['shift']:+.0f} points; verify with --timestep "
-                   f"{1000 * retime['timestep_s']:g} (and less, until a half step no longer does)")
-    full = sum(r.overflow > 0 for r in results) + sum(x["overflowed"] for x in (refine, retime) if x)
-    if full:  # a full arena drops contacts: a part "dropped" then may only have lost them
-        why.append(f"MuJoCo's {opts.settings.arena_mb:g} MB arena was full in {full} simulated pick(s), so it dropped "
-                   f"contacts and their outcomes are not physics (a height-field tip makes up to 50 a part cell); verify with "
-                   f"--sim-tips cells (exact tip cells make a few)")
-    if refine_crash:
-        why.append("the twice finer geometry or timestep could not be simulated (MuJoCo crashed on it: its contacts "
-                   f"overflow the {opts.settings.arena_mb:g} MB arena), so the figures of the base geometry are not confirmed")
+    fidelity["within_bounds"] = within_bounds(nominal)
+    arena_full = sum(r.overflow > 0 for r in results)  # picks whose contacts overflowed MuJoCo's arena
+    why = reasons(nominal, overlap, refine, retime, arena_full, refine_crash, opts.settings.arena_mb,
+                  opts.settings.tips_as, switched)
     if why:
         verdict = "inconclusive"
     else:
@@ -271,52 +207,62 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         "trials": n, "successes": k, "success_rate": rate, "wilson_lower_95": wilson_lower(k, n),
         "min_success": opts.min_success, "nominal": nominal.outcome, "fixture": bool(spec.fixture),
         "failures": {kind: sum(r.outcome == kind for r in runs) for kind in FAILURES},
-        "arena_full": sum(r.overflow > 0 for r in results),  # picks whose contacts overflowed MuJoCo's arena
+        "arena_full": arena_full,
         "margins": margins, "fidelity": fidelity, "verdict": verdict, "inconclusive_reason": "; ".join(why),
         "seconds": {"geometry": round(t_geom, 3), "trials": round(t_trials, 3),
                     "per_trial": round(t_trials / max(ran, 1) * workers, 3) if ran else None,
                     "total": round(time.perf_counter() - t0, 3)},
-        "workers": workers, "simulated": ran, "reused": len(results) + len(breaks) - ran,
+        "workers": workers, "simulated": ran, "reused": len(results) + len(breaks) - kept,
     }
     return Verification(summary, tuple(results), sc, frame, spec)
 
 
-def _simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=None):
-    """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
-    run on a process pool otherwise; and how many were run."""
-    jobs = [("trial", j) for j in trials] + [("ramp", j) for j in ramps]
-    got = [store.get(kind, j) for kind, j in jobs]
-    todo = [i for i, g in enumerate(got) if g is None]
-    done = len(jobs) - len(todo)
-    if progress and done:
-        progress(done, len(jobs))
-    if todo:
-        from concurrent.futures.process import BrokenProcessPool
-
-        import mujoco
-
-        try:
-            with _pool(sc, spec, settings, force, max(1, min(workers, len(todo)))) as pool:
-                for i, r in zip(todo, pool.map(_job, [jobs[i] for i in todo])):
-                    got[i] = r
-                    store.put(*jobs[i], r)
-                    done += 1
-                    if progress:
-                        progress(done, len(jobs))
-        except (BrokenProcessPool, mujoco.FatalError) as e:  # a segfault, or MuJoCo's own stop (its stack in the arena)
-            store.save()  # the picks that finished are kept
-            how = "segfaults" if isinstance(e, BrokenProcessPool) else f"stops ({str(e).strip().splitlines()[0]})"
-            raise GeometryError(
-                f"MuJoCo crashed in a simulated pick of this design ({done} of {len(jobs)} runs finished; MuJoCo "
-                f"{_mujoco_version()} {how} once a scene's contacts overflow its {settings.arena_mb:g} MB arena, as "
-                f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
-    return got[:len(trials)], got[len(trials):], len(todo)
+def _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, results, progress, geometry_progress):
+    """The picks again with the tips as exact cells, after their height fields made more contacts
+    than MuJoCo's arena holds (up to 50 a part cell where a flat face lies across one: the corpus
+    machined block's 16,000): the record of the switch, and the new (options, scene, bodies,
+    overlap, geometry step, results, breaks) when the cells overflowed in a smaller share of their
+    picks (None: the height fields' picks stand, the cells crashed MuJoCo or overflowed as often;
+    ``results``: the height fields' picks that ran before the first overflow stopped them)."""
+    t = time.perf_counter()
+    full = sum(r.overflow > 0 for r in results)
+    log.info("the tips' height fields overflowed MuJoCo's arena in %d pick(s): simulating with the tips as cells", full)
+    out = {"from": "hfield", "to": "cells", "arena_full": full, "ran": 0}  # ran: the picks it simulated
+    cells = replace(opts, settings=replace(opts.settings, tips_as="cells"))
+    step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
+    try:
+        sc, bodies, overlap = _scene(inp, cells, force, spec, step)
+        store = memo.Store(memo.key(sc, spec, cells.settings, force) if cells.reuse else None)
+        res, breaks, out["ran"] = simulate(sc, spec, cells.settings, force, workers, jobs, ramps, store, progress)
+        store.save()
+    except GeometryError as e:  # MuJoCo stopped on the cells' contacts: the height fields' picks stand
+        out.update(error=str(e), kept="hfield", seconds=round(time.perf_counter() - t, 3))
+        return out, None
+    out["cells_arena_full"] = sum(r.overflow > 0 for r in res)
+    # the height fields ran until their first overflow stopped them, the cells ran all: compared as shares
+    out["kept"] = "cells" if out["cells_arena_full"] / max(len(res), 1) < full / len(results) else "hfield"
+    out["seconds"] = round(time.perf_counter() - t, 3)
+    return out, ((cells, (sc, bodies, overlap, step, res, breaks)) if out["kept"] == "cells" else None)
 
 
-def _mujoco_version() -> str:
-    import mujoco
+def _scene(inp, opts, force, spec, step, scene=None):
+    """The scene (a given ``scene`` as it is, else built from the collision bodies), the bodies, and
+    each finger's geometry's overlap with the part's at the contacts (mm); the model compiled once
+    here, so an error is one line, not a worker's traceback."""
+    from .overlap import at_contacts
 
-    return mujoco.__version__
+    if scene is None:
+        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
+                                 step, tips_as=opts.settings.tips_as, part_error_mm=opts.part_error_mm)
+        sc, bodies = build(inp, part, fingers, opts.settings, force), [part] + fingers
+    else:
+        sc, bodies = scene, []
+    try:
+        model = sc.model()
+    except ValueError as e:
+        raise GeometryError(f"MuJoCo cannot compile the scene of this design ({str(e).strip().splitlines()[0]}); "
+                            f"run with --no-verify, and report the part") from None
+    return sc, bodies, at_contacts(Pick(model, spec, opts.settings, force))
 
 
 def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=None) -> dict:
@@ -333,7 +279,7 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     sc = build(inp, part, fingers, s, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
     store = memo.Store(memo.key(sc, spec, s, force) if opts.reuse else None)
-    fine, _, _ = _simulate(sc, spec, s, force, workers, jobs, [], store)
+    fine, _, _ = simulate(sc, spec, s, force, workers, jobs, [], store)
     store.save()
     was = [r.outcome == "success" for r in results[1:1 + len(fine)]]
     finer = [r.outcome == "success" for r in fine]
@@ -394,4 +340,4 @@ def _frame(sc, spec, settings, force) -> bytes | None:
         return None
 
 
-__all__ = ["VerifyOptions", "Verification", "verify", "wilson_lower", "geometry", "asdict", "replace"]
+__all__ = ["VerifyOptions", "Verification", "verify", "geometry", "asdict", "replace"]
