@@ -53,7 +53,8 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
     # more contacts than the height fields (at 2 MB both overflow), so the height fields' picks stand, and it says so
     tried = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=2)))
     switch = tried.summary["fidelity"]["tips_switched"]
-    assert switch["arena_full"] == 1 and switch["cells_arena_full"] == 1 and switch["kept"] == "hfield", switch
+    assert switch["first_overflow"] == 0 and switch["arena_full"] == 1 and switch["cells_arena_full"] == 1, switch
+    assert switch["kept"] == "hfield"
     assert tried.summary["settings"]["tips_as"] == "hfield" and tried.summary["verdict"] == "inconclusive"
     assert "with the tips as exact cells they overflowed it in 1 pick" in tried.summary["inconclusive_reason"]
     with pytest.raises(GeometryError, match=r"MuJoCo crashed .* stops \(mj_stackAlloc: out of memory.* 0.1 MB arena"):
@@ -75,7 +76,8 @@ def test_tips_whose_height_fields_fill_the_arena_are_simulated_as_cells(tmp_path
     assert r.returncode == 0, r.stderr
     v = json.loads((out / "verification.json").read_text())
     switch = v["fidelity"]["tips_switched"]
-    assert switch["arena_full"] == 1 and switch["cells_arena_full"] == 0 and switch["kept"] == "cells", switch
+    assert switch["first_overflow"] == 0 and switch["arena_full"] == 1 and switch["cells_arena_full"] == 0, switch
+    assert switch["kept"] == "cells"
     assert v["settings"]["tips_as"] == "cells" and v["arena_full"] == 0 and v["trials"] == 0
     assert v["nominal"] != "unstable" and "arena" not in v["inconclusive_reason"]
     assert "<hfield" not in (out / "sim" / "scene.xml").read_text()  # the scene a user opens is the one simulated

@@ -145,7 +145,8 @@ def _switched(sw) -> str:
     if not sw:
         return ""
     how = ("so the picks were simulated with them as exact cells" if sw.get("kept") == "cells" else
-           "and as exact cells " + ("MuJoCo crashed" if sw.get("error") else f"in {sw.get('cells_arena_full')} pick(s) too"))
+           "and as exact cells " + ("they could not be simulated" if sw.get("error") else
+                                    f"in {sw.get('cells_arena_full')} pick(s) too"))
     return f" (their height fields filled MuJoCo's arena in {sw['arena_full']} pick(s), {how})"
 
 

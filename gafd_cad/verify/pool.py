@@ -43,11 +43,16 @@ def _pool(sc, spec, settings, force, workers):
 def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=None, stop=None):
     """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
     run on a process pool otherwise; and how many were run.  ``stop(trial_result)`` True: the
-    jobs not yet started are dropped and their results are None (the running ones finish)."""
+    jobs not yet started are dropped and their results are None (the running ones finish); the
+    results come in order, so every trial before the one that stopped it has its result."""
     jobs = [("trial", j) for j in trials] + [("ramp", j) for j in ramps]
     got = [store.get(kind, j) for kind, j in jobs]
-    if stop is not None and any(stop(g) for g in got[:len(trials)] if g is not None):
-        return got[:len(trials)], got[len(trials):], 0
+    if stop is not None:  # a cached result stops it as a simulated one would: when every trial before it is cached
+        for g in got[:len(trials)]:
+            if g is None:
+                break
+            if stop(g):
+                return got[:len(trials)], got[len(trials):], 0
     todo = [i for i, g in enumerate(got) if g is None]
     done = len(jobs) - len(todo)
     if progress and done:

@@ -150,18 +150,23 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     results, breaks, ran = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress,
                                     stop=(lambda r: r.overflow > 0) if tips_may_switch else None)
     kept = ran  # of the picks simulated, those whose results stand
-    if tips_may_switch and any(r is not None and r.overflow > 0 for r in results):
-        switched, picked = _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers,
-                                     [r for r in results if r is not None], progress, geometry_progress)
+    first = next((i for i, r in enumerate(results) if r is not None and r.overflow > 0), None)
+    if tips_may_switch and first is not None:  # every pick before the first overflowed one has run (in order)
+        switched, picked = _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, first, progress,
+                                     geometry_progress)
         ran += switched["ran"]
+        t_geom += switched["geometry_seconds"]
+        switched["arena_full"] = sum(r is not None and r.overflow > 0 for r in results)  # of the height fields' picks
         if picked:
             opts, (sc, bodies, overlap, step, results, breaks) = picked
             kept = switched["ran"]
     if any(r is None for r in results + breaks):  # the height fields' picks stand: the dropped ones run now
         results, breaks, more = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress)
         ran, kept = ran + more, kept + more
+    if switched and switched["kept"] == "hfield":  # all the height fields' picks have run now
+        switched["arena_full"] = sum(r.overflow > 0 for r in results)
     store.save()
-    t_trials = time.perf_counter() - t1
+    t_trials = time.perf_counter() - t1 - (switched or {}).get("geometry_seconds", 0.0)
     nominal, runs = results[0], results[1:]
     k = sum(r.outcome == "success" for r in runs)
     n = len(runs)
@@ -217,30 +222,31 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     return Verification(summary, tuple(results), sc, frame, spec)
 
 
-def _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, results, progress, geometry_progress):
+def _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, first: int, progress, geometry_progress):
     """The picks again with the tips as exact cells, after their height fields made more contacts
-    than MuJoCo's arena holds (up to 50 a part cell where a flat face lies across one: the corpus
-    machined block's 16,000): the record of the switch, and the new (options, scene, bodies,
-    overlap, geometry step, results, breaks) when the cells overflowed in a smaller share of their
-    picks (None: the height fields' picks stand, the cells crashed MuJoCo or overflowed as often;
-    ``results``: the height fields' picks that ran before the first overflow stopped them)."""
+    than MuJoCo's arena holds in trial ``first`` (the first in order that did; up to 50 contacts a
+    part cell where a flat face lies across a height field: the corpus machined block's 16,000).
+    Returns the record of the switch and, when no pick up to ``first`` overflowed on the cells, the
+    new (options, scene, bodies, overlap, geometry step, results, breaks); None: the height
+    fields' picks stand (the cells overflowed by then too, or could not be simulated).  The rule
+    looks only at the picks up to ``first``, which have run on both, so a later verify that
+    finds every pick in the cache chooses the same."""
     t = time.perf_counter()
-    full = sum(r.overflow > 0 for r in results)
-    log.info("the tips' height fields overflowed MuJoCo's arena in %d pick(s): simulating with the tips as cells", full)
-    out = {"from": "hfield", "to": "cells", "arena_full": full, "ran": 0}  # ran: the picks it simulated
+    log.info("the tips' height fields overflowed MuJoCo's arena in trial %d: simulating with the tips as cells", first)
+    out = {"from": "hfield", "to": "cells", "first_overflow": first, "ran": 0, "geometry_seconds": 0.0}
     cells = replace(opts, settings=replace(opts.settings, tips_as="cells"))
     step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
     try:
         sc, bodies, overlap = _scene(inp, cells, force, spec, step)
+        out["geometry_seconds"] = round(time.perf_counter() - t, 3)
         store = memo.Store(memo.key(sc, spec, cells.settings, force) if cells.reuse else None)
         res, breaks, out["ran"] = simulate(sc, spec, cells.settings, force, workers, jobs, ramps, store, progress)
         store.save()
-    except GeometryError as e:  # MuJoCo stopped on the cells' contacts: the height fields' picks stand
+    except GeometryError as e:  # MuJoCo stopped on the cells' contacts, or their scene failed: the height fields stand
         out.update(error=str(e), kept="hfield", seconds=round(time.perf_counter() - t, 3))
         return out, None
-    out["cells_arena_full"] = sum(r.overflow > 0 for r in res)
-    # the height fields ran until their first overflow stopped them, the cells ran all: compared as shares
-    out["kept"] = "cells" if out["cells_arena_full"] / max(len(res), 1) < full / len(results) else "hfield"
+    out["cells_arena_full"] = sum(r.overflow > 0 for r in res)  # picks: "ran" counts the ramps too
+    out["kept"] = "hfield" if any(r.overflow > 0 for r in res[:first + 1]) else "cells"
     out["seconds"] = round(time.perf_counter() - t, 3)
     return out, ((cells, (sc, bodies, overlap, step, res, breaks)) if out["kept"] == "cells" else None)
 

@@ -60,9 +60,12 @@ def reasons(nominal, overlap: dict, refine: dict | None, retime: dict | None, ar
     full = arena_full + sum(x["overflowed"] for x in (refine, retime) if x)
     if full:  # a full arena drops contacts: a part "dropped" then may only have lost them
         if switched and switched.get("kept") == "hfield":  # the stage tried the cells itself
-            tried = ("MuJoCo crashed on them" if switched.get("error") else
+            tried = (f"they could not be simulated ({switched['error']})" if switched.get("error") else
                      f"they overflowed it in {switched['cells_arena_full']} pick(s)")
             way = f"the tips' height fields overflowed it, and with the tips as exact cells {tried}; report the part"
+        elif switched:  # the cells were kept and overflowed in a later pick
+            way = ("the tips' height fields overflowed it first, so the picks ran with the tips as exact cells, which "
+                   "overflowed it too; report the part")
         elif tips_as == "hfield":
             way = "a height-field tip makes up to 50 a part cell; verify with --sim-tips cells (exact tip cells make a few)"
         else:
