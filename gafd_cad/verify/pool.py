@@ -78,16 +78,9 @@ def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=
             how = "segfaults" if isinstance(e, BrokenProcessPool) else f"stops ({str(e).strip().splitlines()[0]})"
             raise GeometryError(
                 f"MuJoCo crashed in a simulated pick of this design ({done} of {len(jobs)} runs finished; MuJoCo "
-                f"{_mujoco_version()} {how} once a scene's contacts overflow its {settings.arena_mb:g} MB arena, as "
+                f"{mujoco.__version__} {how} once a scene's contacts overflow its {settings.arena_mb:g} MB arena, as "
                 f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
     return got[:len(trials)], got[len(trials):], len(todo)
-
-
-def _mujoco_version() -> str:
-    import mujoco
-
-    return mujoco.__version__
-
 
 
 __all__ = ["simulate"]

@@ -121,10 +121,9 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     force = opts.grip_force_n if opts.grip_force_n is not None else \
         min(max(inp.grip_force_min_n, inp.payload_force_n, hand or 0.0), inp.grip_force_max_n or float("inf"))
     spec = PickSpec.of(inp)
-    step = None
-    if scene is None:
-        passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
-        step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
+    passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
+    steps = passes * (1 + len(inp.fingers))  # the collision bodies built, for the geometry's progress
+    step = _counter(geometry_progress, steps) if scene is None else None
     sc, bodies, overlap = _scene(inp, opts, force, spec, step, scene)
     t_geom = time.perf_counter() - t0
     errors = _errors(opts, inp)
@@ -150,21 +149,21 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     results, breaks, ran = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress,
                                     stop=(lambda r: r.overflow > 0) if tips_may_switch else None)
     kept = ran  # of the picks simulated, those whose results stand
+    hfield = results  # the height fields' picks (None: dropped after the first overflowed)
     first = next((i for i, r in enumerate(results) if r is not None and r.overflow > 0), None)
     if tips_may_switch and first is not None:  # every pick before the first overflowed one has run (in order)
-        switched, picked = _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, first, progress,
+        switched, picked = _as_cells(inp, opts, force, spec, steps, jobs, ramps, workers, first, progress,
                                      geometry_progress)
         ran += switched["ran"]
         t_geom += switched["geometry_seconds"]
-        switched["arena_full"] = sum(r is not None and r.overflow > 0 for r in results)  # of the height fields' picks
         if picked:
             opts, (sc, bodies, overlap, step, results, breaks) = picked
             kept = switched["ran"]
     if any(r is None for r in results + breaks):  # the height fields' picks stand: the dropped ones run now
         results, breaks, more = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress)
-        ran, kept = ran + more, kept + more
-    if switched and switched["kept"] == "hfield":  # all the height fields' picks have run now
-        switched["arena_full"] = sum(r.overflow > 0 for r in results)
+        ran, kept, hfield = ran + more, kept + more, results
+    if switched:  # of the height fields' picks: all of them where they were kept, else those that ran
+        switched["arena_full"] = sum(r is not None and r.overflow > 0 for r in hfield)
     store.save()
     t_trials = time.perf_counter() - t1 - (switched or {}).get("geometry_seconds", 0.0)
     nominal, runs = results[0], results[1:]
@@ -222,7 +221,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     return Verification(summary, tuple(results), sc, frame, spec)
 
 
-def _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, first: int, progress, geometry_progress):
+def _as_cells(inp, opts, force, spec, steps: int, jobs, ramps, workers, first: int, progress, geometry_progress):
     """The picks again with the tips as exact cells, after their height fields made more contacts
     than MuJoCo's arena holds in trial ``first`` (the first in order that did; up to 50 contacts a
     part cell where a flat face lies across a height field: the corpus machined block's 16,000).
@@ -235,7 +234,7 @@ def _as_cells(inp, opts, force, spec, passes, jobs, ramps, workers, first: int, 
     log.info("the tips' height fields overflowed MuJoCo's arena in trial %d: simulating with the tips as cells", first)
     out = {"from": "hfield", "to": "cells", "first_overflow": first, "ran": 0, "geometry_seconds": 0.0}
     cells = replace(opts, settings=replace(opts.settings, tips_as="cells"))
-    step = _counter(geometry_progress, passes * (1 + len(inp.fingers)))
+    step = _counter(geometry_progress, steps)  # as many collision bodies as the height fields' passes
     try:
         sc, bodies, overlap = _scene(inp, cells, force, spec, step)
         out["geometry_seconds"] = round(time.perf_counter() - t, 3)
