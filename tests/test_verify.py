@@ -16,7 +16,7 @@ import yaml
 from conftest import CORPUS, PARTS, one_line_error, run_cli
 from simparts import box_grasp
 
-from gafd_cad.verify import scene, trial
+from gafd_cad.verify import outputs, scene, trial
 from gafd_cad.verify.stage import geometry
 from gafd_cad.verify.verdict import wilson_lower
 
@@ -49,6 +49,13 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
     assert "1 MB arena was full in 1 simulated pick" in full.summary["inconclusive_reason"]
     assert "--sim-tips cells" in full.summary["inconclusive_reason"]
     assert full.summary["fidelity"]["tips_switched"] is None  # the user asked for height fields
+    # at 2 MB the part is held, on contacts dropped while closing: every ramp starts from that hold, so every
+    # break-away figure is flagged (at 3 MB none overflows and the pads let the box go at 1.4-6.6 N)
+    ramps = verify(inp, replace(opts, margins=True, workers=2, settings=scene.SimSettings(tips_as="hfield", arena_mb=2)))
+    m = ramps.summary["margins"]
+    assert ramps.summary["nominal"] in ("success", "slipped") and m["held"], ramps.summary["nominal"]
+    assert sorted(m["arena_full"]) == sorted(f"{k} {s}{a}" for k in ("force", "torque") for s in "+-" for a in "xyz")
+    assert "MuJoCo's arena was full in the break-away ramp(s) force +x, force -x" in " ".join(outputs.lines(ramps.summary))
     # left to the stage (tips "auto"), it tries the tips as exact cells itself; on these wide pads the cells make
     # more contacts than the height fields (at 2 MB both overflow), so the height fields' picks stand, and it says so
     tried = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=2)))
@@ -152,6 +159,7 @@ def test_lamp_cap_run_writes_a_verification(cap_run):
     assert v["verdict"] in ("pass", "fail", "inconclusive")
     assert set(v["margins"]["force_n"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
     assert set(v["margins"]["torque_n_m"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
+    assert v["margins"]["arena_full"] == [] and v["arena_full"] == 0  # no figure rests on dropped contacts
     f = v["fidelity"]
     assert f["shortfall_mm"] is not None and f["penetration_mm"] >= 0.0
     # each finger's collision geometry at the designed contacts: within the bound where the B-rep touches

@@ -23,7 +23,7 @@ from .trial import PoseError, TrialResult
 
 log = logging.getLogger(__name__)
 
-FORMAT = 1
+FORMAT = 2  # 2: a ramp keeps its overflowed steps too
 
 
 def folder() -> Path:
@@ -83,13 +83,15 @@ class Store:
         self.items = _read(k)
 
     def get(self, kind: str, job):
-        """The kept result of a ``trial`` (a TrialResult) or a ``ramp`` (its break-away, a float), or None."""
+        """The kept result of a ``trial`` (a TrialResult) or a ``ramp`` (its break-away and its
+        overflowed steps), or None."""
         v = self.items.get(_job(kind, job))
         if v is None:
             return None
         try:
             if kind == "ramp":
-                return float(v)  # json writes inf as Infinity and reads it back
+                b, n = v  # json writes inf as Infinity and reads it back
+                return float(b), int(n)
             d = dict(v)
             err = PoseError(d.pop("dx_mm"), d.pop("dy_mm"), d.pop("yaw_deg"))
             return TrialResult(error=err, **d)
@@ -97,7 +99,7 @@ class Store:
             return None
 
     def put(self, kind: str, job, result) -> None:
-        self.items[_job(kind, job)] = float(result) if kind == "ramp" else result.to_dict()
+        self.items[_job(kind, job)] = [float(result[0]), int(result[1])] if kind == "ramp" else result.to_dict()
         self.dirty = True
 
     def save(self) -> None:

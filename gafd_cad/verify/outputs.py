@@ -72,6 +72,7 @@ def lines(s: dict) -> list[str]:
         finite = [x for x in m["force_weights"].values() if x is not None]
         if finite:
             extra.append(f"weakest pull {min(finite):.1f} x the weight")
+        extra.append(_ramps_full(m))
     fr = s.get("friction") or {}
     if fr.get("source", "design") != "design":
         extra.append(f"friction {fr['mu']:g} (--mu; the design's is {fr['design_mu']:g})")
@@ -136,8 +137,17 @@ def _svg_margins(m: dict) -> str:
         el.append(f'<rect x="{pad}" y="{y}" width="{ww:.1f}" height="{bar}" fill="{"#9bc" if held else "#2a6fb0"}"/>')
         unit = "N" if name.startswith("F") else "N m"
         label = "held at the cap" if held else f"{v:.3g} {unit} = {w:.1f} x weight"
+        if ("force " if name.startswith("F") else "torque ") + name[2:] in (m.get("arena_full") or []):
+            label += " (arena full)"
         el.append(f'<text x="{pad + ww + 6:.1f}" y="{y + 13}" font-size="12">{label}</text>')
     return f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}">{"".join(el)}</svg>'
+
+
+def _ramps_full(m: dict) -> str:
+    """The words for the break-away ramps whose contacts overflowed MuJoCo's arena ("" for none)."""
+    full = m.get("arena_full") or []
+    return (f"MuJoCo's arena was full in the break-away ramp(s) {', '.join(full)}: their figures rest on dropped "
+            "contacts, unconfirmed" if full else "")
 
 
 def _switched(sw) -> str:
@@ -192,8 +202,9 @@ def section(v) -> str:
             f"<p>{legend}</p><div style='display:flex;gap:24px;flex-wrap:wrap'>"
             f"<div>{_svg_trials(v.trials, pe['mm'], pe['deg'])}</div>"]
     if s.get("margins"):
-        body.append(f"<div><p>Break-away at the nominal pose ({html.escape(s['margins']['rule'])})</p>"
-                    f"{_svg_margins(s['margins'])}</div>")
+        full = _ramps_full(s["margins"])
+        body.append(f"<div><p>Break-away at the nominal pose ({html.escape(s['margins']['rule'])})"
+                    + (f"<br/><b>{html.escape(full)}</b>" if full else "") + f"</p>{_svg_margins(s['margins'])}</div>")
     body.append("</div>")
     if v.frame_png:
         body.append('<p><img alt="the nominal pick at the end of the hold" src="data:image/png;base64,'

@@ -303,10 +303,13 @@ def _margins(ramps, breaks, inp, held: bool = True) -> dict:
     out = {"force_n": {}, "torque_n_m": {}, "force_weights": {}, "torque_weights": {}, "held": held, "rule":
            "ramped at the nominal pose after the hold until the part slips 1 mm or 2 deg; torques as multiples of "
            "the weight times the torque length L of the grasp model; 0 where the nominal pick did not hold the part"}
-    for (u, torque, cap), b in zip(ramps, breaks):
+    full = []  # the ramps whose contacts overflowed MuJoCo's arena: their figures rest on dropped contacts
+    for (u, torque, cap), (b, overflow) in zip(ramps, breaks):
         b = b if held else 0.0
         axis = "xyz"[int(np.argmax(np.abs(u)))]
         key = ("+" if max(u) > 0 else "-") + axis
+        if overflow and held:
+            full.append(("torque " if torque else "force ") + key)
         v = None if not np.isfinite(b) else b
         if torque:
             out["torque_n_m"][key] = v
@@ -314,6 +317,7 @@ def _margins(ramps, breaks, inp, held: bool = True) -> dict:
         else:
             out["force_n"][key] = v
             out["force_weights"][key] = None if v is None else v / w
+    out["arena_full"] = full
     out["force_cap_n"] = ramps[0][2]
     out["torque_cap_n_m"] = ramps[-1][2]
     return out

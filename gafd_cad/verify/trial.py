@@ -332,12 +332,14 @@ class Pick:
         w = self.mj.mjtWarning
         return int(sum(self.d.warning[int(k)].number for k in (w.mjWARN_CNSTRFULL, w.mjWARN_CONTACTFULL)))
 
-    def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> float:
+    def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> tuple[float, int]:
         """The force (N) or torque (N m) along ``direction`` (world) at which the held part slips
-        1 mm or 2 deg, ramped from zero to ``cap``; ``inf`` when it holds at the cap."""
+        1 mm or 2 deg, ramped from zero to ``cap`` (``inf`` when it holds at the cap), and the
+        steps whose contacts overflowed MuJoCo's arena, in the pick up to the hold and in the ramp."""
         sched = self._schedule()
         traj = self.trajectory(sched, sched[4] + ramp_s, shake=False)
         self._held_state(sched, traj)
+        full = self.overflow()  # the ramp's own: the counts run on (mj_setState keeps them)
         ref_p, ref_R = self._rel()
         t_start = self.d.time
         u = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -353,8 +355,7 @@ class Pick:
 
         self.step_to(t_start + ramp_s, traj, force=force, watch=watch)
         t = self.d.time - t_start
-        return float(cap * t / ramp_s) if t < ramp_s - 1e-9 else float("inf")
-
+        return (float(cap * t / ramp_s) if t < ramp_s - 1e-9 else float("inf")), self._held_full + self.overflow() - full
 
     def _held_state(self, sched, traj) -> None:
         """The nominal pick at the end of the hold: simulated once, then restored for every ramp."""
@@ -363,6 +364,7 @@ class Pick:
         if getattr(self, "_held", None) is None:
             self.reset(PoseError(0.0, 0.0, 0.0))
             self.step_to(sched[4], traj)
+            self._held_full = self.overflow()  # a hold reached on dropped contacts makes every ramp's figure suspect
             self._held = np.empty(mj.mj_stateSize(m, spec))
             mj.mj_getState(m, d, self._held, spec)
         else:
