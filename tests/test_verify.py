@@ -68,6 +68,27 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
         verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=0.1)))
 
 
+def test_a_cached_pick_that_stops_the_pool_stops_it_once_the_picks_before_it_are_in():
+    """pool.simulate's stop: a cached trial after one still to simulate stops the pool as soon as
+    that one is in, not after every other pick has run (the tips' switch to cells starts then)."""
+    from gafd_cad.verify import memo
+    from gafd_cad.verify.pool import simulate
+    from gafd_cad.verify.stage import VerifyOptions, _scene
+    from gafd_cad.verify.trial import PickSpec, PoseError
+
+    inp = box_grasp()
+    opts = VerifyOptions(trials=0, refine_trials=0, margins=False, reuse=False).resolved(inp.grooved)
+    spec = PickSpec.of(inp)
+    sc, _, _ = _scene(inp, opts, 3.0, spec, None)
+    jobs = [(i, PoseError(0.1 * i, 0.0, 0.0)) for i in range(8)]
+    store = memo.Store(None)  # in memory
+    simulate(sc, spec, opts.settings, 3.0, 1, jobs[1:2], [], store)  # trial 1 kept, as an earlier verify would
+    res, breaks, ran = simulate(sc, spec, opts.settings, 3.0, 1, jobs, [], store, stop=lambda r: r.index == 1)
+    assert res[0] is not None and res[1] is not None and res[1].index == 1 and breaks == []
+    # trial 0 simulated, then trial 1 from the store stops it: the rest dropped (any already running thrown away)
+    assert ran == 1 and all(r is None for r in res[2:]), (ran, [r is None for r in res])
+
+
 MACHINED_BLOCK = CORPUS / "trimesh__featuretype.STEP"
 
 

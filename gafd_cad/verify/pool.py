@@ -42,17 +42,23 @@ def _pool(sc, spec, settings, force, workers):
 
 def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=None, stop=None):
     """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
-    run on a process pool otherwise; and how many were run.  ``stop(trial_result)`` True: the
-    jobs not yet started are dropped and their results are None (the running ones finish); the
-    results come in order, so every trial before the one that stopped it has its result."""
+    run on a process pool otherwise; and how many of them were simulated.  ``stop(trial_result)``
+    True: the jobs not yet started are dropped and their results are None (the running ones
+    finish, their results thrown away); the results come in order, so every trial before the one that stopped it has its result (a
+    cached trial stops it as soon as every trial before it is in, simulated or cached)."""
     jobs = [("trial", j) for j in trials] + [("ramp", j) for j in ramps]
     got = [store.get(kind, j) for kind, j in jobs]
-    if stop is not None:  # a cached result stops it as a simulated one would: when every trial before it is cached
-        for g in got[:len(trials)]:
-            if g is None:
-                break
-            if stop(g):
-                return got[:len(trials)], got[len(trials):], 0
+    known = [0]  # the leading trials whose results are in and do not stop it
+
+    def stopped() -> bool:  # the first trial in order that stops it, once every trial before it is in
+        while stop is not None and known[0] < len(trials) and got[known[0]] is not None:
+            if stop(got[known[0]]):
+                return True
+            known[0] += 1
+        return False
+
+    if stopped():  # a cached result stops it as a simulated one would
+        return got[:len(trials)], got[len(trials):], 0
     todo = [i for i, g in enumerate(got) if g is None]
     done = len(jobs) - len(todo)
     if progress and done:
@@ -70,7 +76,7 @@ def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=
                     done += 1
                     if progress:
                         progress(done, len(jobs))
-                    if stop is not None and i < len(trials) and stop(r):
+                    if stopped():  # this result, or a cached one after it, before the next to simulate
                         pool.shutdown(wait=True, cancel_futures=True)
                         break
         except (BrokenProcessPool, mujoco.FatalError) as e:  # a segfault, or MuJoCo's own stop (its stack in the arena)
@@ -80,7 +86,7 @@ def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=
                 f"MuJoCo crashed in a simulated pick of this design ({done} of {len(jobs)} runs finished; MuJoCo "
                 f"{mujoco.__version__} {how} once a scene's contacts overflow its {settings.arena_mb:g} MB arena, as "
                 f"fingertips that wrap the part can make them): run with --no-verify, and report the part") from None
-    return got[:len(trials)], got[len(trials):], len(todo)
+    return got[:len(trials)], got[len(trials):], sum(got[i] is not None for i in todo)  # the runs whose results came
 
 
 __all__ = ["simulate"]
