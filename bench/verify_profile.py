@@ -4,6 +4,7 @@ the nominal pick with MuJoCo's own timers (collision against the rest of the ste
     python bench/verify_profile.py OUT                 # a finished output folder
     python bench/verify_profile.py OUT --finger-cells  # the whole finger as exact cells, no height field
     python bench/verify_profile.py OUT --contacts      # and where the pick's contacts peak, by pair
+    python bench/verify_profile.py OUT --error 0.1 --ledge-baseline  # the refine pass's geometry, both grid rules
 
 ``--finger-cells`` builds each finger (tips included) as the octree's exact cells within 0.2 mm
 near the tips (``SimSettings(tips_as="cells")``, with MuJoCo's native CCD), the alternative to a
@@ -14,6 +15,11 @@ it times one collision pass, and one with the height fields' contacts off.
 the two bodies and the hand's geom type, with how many of the part's cells take part (MuJoCo makes
 at most 50 contacts a geom pair; a full arena drops the rest, TrialResult.overflow).  It makes the
 pick slower; its time is not the stage's.
+
+``--error MM`` builds the geometry to that error (0.2 the stage's, 0.1 its refine pass's; the
+coarse parts and the part's cells scale with it).  ``--ledge-baseline`` then profiles the same pick
+a second time with the tips' grids refined on through a ledge (``pieces.CONVERGED`` off, the rule
+before it) and prints the ratio of the two picks' times.
 """
 
 from __future__ import annotations
@@ -29,7 +35,29 @@ def main(argv=None) -> int:
     ap.add_argument("out", type=Path)
     ap.add_argument("--finger-cells", action="store_true")
     ap.add_argument("--contacts", action="store_true", help="count the contacts step by step, grouped at the peak")
+    ap.add_argument("--error", type=float, default=0.2, help="the collision geometry's error near the contacts, mm")
+    ap.add_argument("--ledge-baseline", action="store_true",
+                    help="the same pick again with the grids refined through ledges (the rule before), and the ratio")
     args = ap.parse_args(argv)
+    if not args.ledge_baseline:
+        _profile(args)
+        return 0
+    from gafd_cad.verify import pieces
+
+    ours = _profile(args)
+    keep, pieces.CONVERGED = pieces.CONVERGED, float("inf")
+    try:
+        print("baseline: grids refined on through ledges")
+        before = _profile(args)
+    finally:
+        pieces.CONVERGED = keep
+    print(f"nominal pick: {ours:.1f} s against {before:.1f} s with the grids refined through ledges "
+          f"(ratio {ours / before:.2f})")
+    return 0
+
+
+def _profile(args) -> float:
+    """Build and profile one nominal pick; its seconds."""
 
     import mujoco
     import numpy as np
@@ -41,8 +69,9 @@ def main(argv=None) -> int:
     inp = from_folder(args.out)
     tips_as = "cells" if args.finger_cells else "hfield"
     t = time.perf_counter()
-    part, fingers = geometry(inp, 0.2, 0.5, (2 * inp.position_error_mm, 5.0), tips_as=tips_as,
-                             part_error_mm=0.2 / (GROOVE_PART_FINER if inp.grooved else 1))
+    e = args.error
+    part, fingers = geometry(inp, e, 2.5 * e, (2 * inp.position_error_mm, 5.0), tips_as=tips_as,
+                             part_error_mm=e / (GROOVE_PART_FINER if inp.grooved else 1))
     print(f"geometry {time.perf_counter() - t:.1f} s: part {len(part.pieces)} pieces; fingers "
           + ", ".join(f"{f.name} {len(f.pieces)} pieces, height fields {[h.heights.shape for h in f.hfields]} at "
                       f"{[round(h.spacing_mm, 3) for h in f.hfields]} mm" for f in fingers))
@@ -67,7 +96,7 @@ def main(argv=None) -> int:
               f"over {counting.steps} steps; the arena was full at {r.overflow} steps")
         for (b1, b2, kind), (n, cells) in sorted(counting.groups.items(), key=lambda kv: -kv[1][0])[:8]:
             print(f"  {n:6d}  {b1} x {b2} ({kind}), {cells} geom pairs")
-    return 0
+    return secs
 
 
 class _Counting:

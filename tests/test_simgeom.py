@@ -9,6 +9,8 @@ face and filled the part's own volume behind it (the lamp cap on the 2F-85: the 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import cadquery as cq
 import numpy as np
 import pytest
@@ -70,3 +72,27 @@ def test_a_ray_s_first_face_and_last_entry():
     assert first[0] == pytest.approx(2.0) and last[0] == pytest.approx(9.0)  # inside the back slab at the reach
     f, l2 = topo.ray_entries(slabs, np.array([[12.0, 50, 5]]), np.array([-1.0, 0, 0]), 20.0)
     assert np.isnan(f[0]) and np.isnan(l2[0])
+
+
+def test_a_ledge_the_grid_cannot_resolve_does_not_refine_the_field_past_a_step_s_ramp():
+    """A 0.3 mm ledge at the tip box's rim (the lamp cap's finger_2: 0.152 mm of error from a
+    4 mm grid to a 0.5 mm one) keeps the same error however fine the grid: it is a step lower
+    than STEP_MM, resolved like a step (a ramp of STEP_RAMP_MM at most), with its error reported,
+    not a 65 x 65 field that made the finer picks ten times slower.  A curved face still refines
+    until it meets the error asked."""
+    from gafd_cad.verify.pieces import STEP_RAMP_MM, tip_hfield
+
+    tip = TipParams(contact=[0.0, 0.0, 0.0], beta=-1.0, depth_in=5.0, back=6.0, width=16.0, height=24.0,
+                    z_limit=50.0)
+    face = build.box([-6.0, -9.0, -14.0], [0.0, 9.0, 14.0])  # the tip's face at x = 0, facing +x (the part)
+    ledge = build.fuse(face, build.box([0.0, -9.0, -14.0], [0.3, 9.0, -11.8]))  # 0.3 mm high, past the box's rim
+    flat = tip_hfield(face, tip, 0.1)
+    assert flat.error_mm < 1e-9 and flat.heights.max() == pytest.approx(6.0, abs=1e-6)
+    h = tip_hfield(ledge, tip, 0.1)
+    assert h.spacing_mm == pytest.approx(STEP_RAMP_MM), h.spacing_mm  # not 0.25 mm
+    assert h.error_mm == pytest.approx(0.15, abs=0.01)  # the ledge's half height: said, not hidden
+    assert h.heights[0].max() == pytest.approx(6.3, abs=1e-6) and h.heights[1:].max() == pytest.approx(6.0, abs=1e-6)
+    sphere = cq.Solid.makeSphere(R, angleDegrees1=-90, angleDegrees2=90).wrapped
+    curved = tip_hfield(build.cut(tip_block(replace(tip, contact=[-R, 0.0, 0.0], depth_in=19.0)), sphere),
+                        replace(tip, contact=[-R, 0.0, 0.0], depth_in=19.0), 0.01)
+    assert curved.error_mm <= 0.01 and curved.spacing_mm < 1.0, (curved.error_mm, curved.spacing_mm)

@@ -38,7 +38,7 @@ from .hulls import bulge_mm, clip_outside, dense_bulge_mm, hull
 
 log = logging.getLogger(__name__)
 
-FORMAT = 1  # bump when the pieces for the same inputs change
+FORMAT = 2  # bump when the pieces for the same inputs change
 #: how a scene may give a fingertip (SimSettings.tips_as once resolved: its "auto" is not one)
 TIPS_AS = ("hfield", "cells", "columns")
 
@@ -87,7 +87,7 @@ def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm:
 
     cells = tips_as == "cells"
     key = _key("finger", solid, [(t.box(), t.beta) for t in tips] + [(plate, 0)], error_mm, coarse_error_mm,
-               STEP_MM, STEP_RAMP_MM, *(("cells",) if cells else ()))
+               STEP_MM, STEP_RAMP_MM, CONVERGED, *(("cells",) if cells else ()))
     hit = _load(key)
     if hit is not None:
         return hit
@@ -152,17 +152,21 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
         return [np.clip(np.where(np.isnan(x), 0.0, abs(start[0] - x_back) - np.nan_to_num(x)), 0.0, None
                         ).reshape(Z.shape) for x in d]
 
+    last = None
     for k in range(5):
         n_y = int(np.ceil(2 * half[0] / spacing)) + 1
         n_z = int(np.ceil(2 * half[1] / spacing)) + 1
         (H, H_last), (fine, _) = heights(n_y, n_z), heights(2 * n_y - 1, 2 * n_z - 1)
         step = min(2 * half[0] / (n_y - 1), 2 * half[1] / (n_z - 1))
         err = _grid_error(H, fine, step)
-        # a step (the block's uncut part past the part's rim) is resolved to STEP_RAMP_MM at most
-        steps = _has_steps(H, step)
-        if (err <= error_mm and (not steps or step <= STEP_RAMP_MM)) or k == 4:
+        # a step (the block's uncut part past the part's rim) is resolved to STEP_RAMP_MM at most; so is an
+        # error that halving the grid does not shrink: a ledge lower than STEP_MM, not a matter of resolution
+        ledge = last is not None and err > error_mm and err > CONVERGED * last
+        steps = _has_steps(H, step) or ledge
+        if ((err <= error_mm or ledge) and (not steps or step <= STEP_RAMP_MM)) or k == 4:
             break
         spacing /= 2
+        last = err
     H = H_last  # its error is the resolution's, on the first faces; the overlap at the contacts is measured
     origin = np.array([x_back, centre[1], centre[2]])
     step = min(2 * half[0] / (H.shape[1] - 1), 2 * half[1] / (H.shape[0] - 1))
@@ -173,6 +177,10 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
 STEP_MM = 0.5
 #: fields with steps are fine enough that the ramp MuJoCo makes of a step is this wide at most
 STEP_RAMP_MM = 1.0
+#: an error that a halved grid keeps above this share is a ledge's, not the grid's (a smooth surface's
+#: falls to a quarter, a kink's to a half; the lamp cap's finger_2 kept 0.152 mm from 4 mm to 0.5 mm: a
+#: 0.3 mm ledge at the tip box's rim, and a 65 x 65 field at 0.25 mm made its finer picks 10 times slower)
+CONVERGED = 0.75
 
 
 def _has_steps(H: np.ndarray, spacing: float) -> bool:
