@@ -152,7 +152,7 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
         return [np.clip(np.where(np.isnan(x), 0.0, abs(start[0] - x_back) - np.nan_to_num(x)), 0.0, None
                         ).reshape(Z.shape) for x in d]
 
-    last = None
+    last, same = None, 0
     for k in range(5):
         n_y = int(np.ceil(2 * half[0] / spacing)) + 1
         n_z = int(np.ceil(2 * half[1] / spacing)) + 1
@@ -160,8 +160,9 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
         step = min(2 * half[0] / (n_y - 1), 2 * half[1] / (n_z - 1))
         err = _grid_error(H, fine, step)
         # a step (the block's uncut part past the part's rim) is resolved to STEP_RAMP_MM at most; so is an
-        # error that halving the grid does not shrink: a ledge lower than STEP_MM, not a matter of resolution
-        ledge = last is not None and err > error_mm and err > CONVERGED * last
+        # error that two halvings of the grid leave as it is: a ledge lower than STEP_MM, not a matter of resolution
+        same = same + 1 if last and abs(err - last) <= (1 - CONVERGED) * last else 0
+        ledge = err > error_mm and same >= 2
         steps = _has_steps(H, step) or ledge
         if ((err <= error_mm or ledge) and (not steps or step <= STEP_RAMP_MM)) or k == 4:
             break
@@ -177,10 +178,10 @@ def tip_hfield(solid, tip, error_mm: float) -> HField:
 STEP_MM = 0.5
 #: fields with steps are fine enough that the ramp MuJoCo makes of a step is this wide at most
 STEP_RAMP_MM = 1.0
-#: an error that a halved grid keeps above this share is a ledge's, not the grid's (a smooth surface's
-#: falls to a quarter, a kink's to a half; the lamp cap's finger_2 kept 0.152 mm from 4 mm to 0.5 mm: a
-#: 0.3 mm ledge at the tip box's rim, and a 65 x 65 field at 0.25 mm made its finer picks 10 times slower)
-CONVERGED = 0.75
+#: an error two halvings of the grid each keep within this share is a ledge's: the lamp cap's finger_2 kept
+#: 0.152 mm from 4 mm to 0.5 mm (a 0.3 mm ledge at its box's rim). A smooth surface's falls to a quarter, a
+#: kink's to a half, or slower for a halving on the way: the machined block's 0.56, 0.49, 0.22, 0.11 mm
+CONVERGED = 0.95
 
 
 def _has_steps(H: np.ndarray, spacing: float) -> bool:
