@@ -44,8 +44,9 @@ def simulate(sc, spec, settings, force, workers, trials, ramps, store, progress=
     """The trial and ramp jobs' results in order, each taken from ``store`` when it holds it and
     run on a process pool otherwise; and how many of them were simulated.  ``stop(trial_result)``
     True: the jobs not yet started are dropped and their results are None (the running ones
-    finish, their results thrown away); the results come in order, so every trial before the one that stopped it has its result (a
-    cached trial stops it as soon as every trial before it is in, simulated or cached)."""
+    finish, their results thrown away); the results come in order, so every trial before the one
+    that stopped it has its result (a cached trial stops it as soon as every trial before it is
+    in, simulated or cached)."""
     jobs = [("trial", j) for j in trials] + [("ramp", j) for j in ramps]
     got = [store.get(kind, j) for kind, j in jobs]
     known = [0]  # the leading trials whose results are in and do not stop it
