@@ -5,6 +5,8 @@ the nominal pick with MuJoCo's own timers (collision against the rest of the ste
     python bench/verify_profile.py OUT --finger-cells  # the whole finger as exact cells, no height field
     python bench/verify_profile.py OUT --contacts      # and where the pick's contacts peak, by pair
     python bench/verify_profile.py OUT --error 0.1 --ledge-baseline  # the refine pass's geometry, both grid rules
+    python bench/verify_profile.py OUT --trial 27 --contacts         # the stage's seeded trial 27, not the nominal pick
+    python bench/verify_profile.py OUT --trial 27 --budget-baseline  # that pick with and without the contact budget
 
 ``--finger-cells`` builds each finger (tips included) as the octree's exact cells within 0.2 mm
 near the tips (``SimSettings(tips_as="cells")``, with MuJoCo's native CCD), the alternative to a
@@ -20,6 +22,11 @@ pick slower; its time is not the stage's.
 coarse parts and the part's cells scale with it).  ``--ledge-baseline`` then profiles the same pick
 a second time with the tips' grids refined on through a ledge (``pieces.CONVERGED`` off, the rule
 before it) and prints the ratio of the two picks' times.
+
+The height-field pick runs with the stage's contact budget (``SimSettings.contact_budget``, which
+the stage's ``--sim-tips auto`` uses: a pick past it stops and the stage runs the tips as cells);
+``--budget N`` sets it (0: none), ``--budget-baseline`` runs the pick again without it and prints
+the ratio of the two picks' times.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 
@@ -38,7 +46,20 @@ def main(argv=None) -> int:
     ap.add_argument("--error", type=float, default=0.2, help="the collision geometry's error near the contacts, mm")
     ap.add_argument("--ledge-baseline", action="store_true",
                     help="the same pick again with the grids refined through ledges (the rule before), and the ratio")
+    ap.add_argument("--trial", type=int, default=0,
+                    help="profile the stage's trial N (its seeded pose error, --seed 0, the design's pose error) instead "
+                         "of the nominal pick (0)")
+    ap.add_argument("--budget", type=int, default=None,
+                    help="the height fields' contact budget (default the stage's; 0: none)")
+    ap.add_argument("--budget-baseline", action="store_true",
+                    help="the same pick again without the contact budget, and the ratio")
     args = ap.parse_args(argv)
+    if args.budget_baseline:
+        ours = _profile(args)
+        print("baseline: no contact budget")
+        before = _profile(argparse.Namespace(**{**vars(args), "budget": 0}))
+        print(f"pick: {ours:.1f} s against {before:.1f} s without the contact budget (ratio {ours / before:.2f})")
+        return 0
     if not args.ledge_baseline:
         _profile(args)
         return 0
@@ -64,7 +85,7 @@ def _profile(args) -> float:
 
     from gafd_cad.verify import scene, trial
     from gafd_cad.verify.inputs import from_folder
-    from gafd_cad.verify.stage import GROOVE_PART_FINER, geometry
+    from gafd_cad.verify.stage import GROOVE_PART_FINER, VerifyOptions, _errors, geometry
 
     inp = from_folder(args.out)
     tips_as = "cells" if args.finger_cells else "hfield"
@@ -76,6 +97,8 @@ def _profile(args) -> float:
           + ", ".join(f"{f.name} {len(f.pieces)} pieces, height fields {[h.heights.shape for h in f.hfields]} at "
                       f"{[round(h.spacing_mm, 3) for h in f.hfields]} mm" for f in fingers))
     s = scene.SimSettings(tips_as=tips_as)
+    budget = s.contact_budget if args.budget is None else (args.budget or None)
+    s = replace(s, contact_budget=budget if tips_as == "hfield" else None)  # as the stage: on height fields only
     force = max(inp.grip_force_min_n, inp.payload_force_n)
     m = scene.build(inp, part, fingers, s, force).model()
     pick = trial.Pick(m, trial.PickSpec.of(inp), s, force)
@@ -83,12 +106,18 @@ def _profile(args) -> float:
     if counting:
         pick.mj = counting  # the pick steps through it
     t = time.perf_counter()
-    r = pick.run(0, trial.PoseError(0.0, 0.0, 0.0))
+    err = _errors(VerifyOptions(trials=args.trial), inp)[args.trial]
+    r = pick.run(args.trial, err)
     secs = time.perf_counter() - t
     timer = {k: pick.d.timer[getattr(mujoco.mjtTimer, f"mjTIMER_{k}")] for k in ("STEP", "POS_COLLISION")}
-    print(f"nominal pick {secs:.1f} s ({r.outcome}, shortfall {r.shortfall_mm:.3f} mm, penetration "
+    which = "nominal pick" if args.trial == 0 else (f"trial {args.trial} (dx {err.dx_mm:.2f} mm, dy {err.dy_mm:.2f} mm, "
+                                                  f"yaw {err.yaw_deg:.1f} deg)")
+    print(f"{which} {secs:.1f} s ({r.outcome}, shortfall {r.shortfall_mm:.3f} mm, penetration "
           f"{r.penetration_mm:.4f} mm); {timer['STEP'].number} steps, collision {timer['POS_COLLISION'].duration:.1f} s "
           f"of {timer['STEP'].duration:.1f} s stepping; {pick.d.ncon} contacts at the end")
+    if pick.halted:
+        print(f"stopped at t = {pick.d.time:.3f} s: its {pick.d.ncon} contacts passed the budget of {s.contact_budget} "
+              "(the stage then simulates the tips as cells)")
     print(f"one collision pass at the end: {_collision_ms(mujoco, m, pick.d):.3f} ms; with the height fields' "
           f"contacts off {_collision_ms(mujoco, m, pick.d, np.nonzero(m.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD)[0]):.3f} ms")
     if counting:
@@ -105,6 +134,7 @@ class _Counting:
     def __init__(self, mujoco, m):
         self._mj, self._m = mujoco, m
         self.peak, self.at, self.total, self.steps, self.groups = 0, 0.0, 0, 0, {}
+        self._t0 = time.perf_counter()
 
     def __getattr__(self, name):
         return getattr(self._mj, name)
@@ -113,6 +143,8 @@ class _Counting:
         self._mj.mj_step(m, d)
         n = int(d.ncon)
         self.total, self.steps = self.total + n, self.steps + 1
+        if self.steps % 1000 == 0:  # a long pick shows how it goes
+            print(f"  t = {d.time:.3f} s: {n} contacts, {time.perf_counter() - self._t0:.1f} s so far", flush=True)
         if n > self.peak:
             self.peak, self.at = n, float(d.time)
             if n >= 1.1 * getattr(self, "_grouped_at", 0):  # regroup as the peak grows by a tenth

@@ -56,16 +56,53 @@ def test_a_full_arena_makes_the_verdict_inconclusive():
     assert ramps.summary["nominal"] in ("success", "slipped") and m["held"], ramps.summary["nominal"]
     assert sorted(m["arena_full"]) == sorted(f"{k} {s}{a}" for k in ("force", "torque") for s in "+-" for a in "xyz")
     assert "MuJoCo's arena was full in the break-away ramp(s) force +x, force -x" in " ".join(outputs.lines(ramps.summary))
+    assert outputs._svg_margins(m).count("(arena full)") == 12  # every bar of the margins chart says so
     # left to the stage (tips "auto"), it tries the tips as exact cells itself; on these wide pads the cells make
-    # more contacts than the height fields (at 2 MB both overflow), so the height fields' picks stand, and it says so
-    tried = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=2)))
+    # more contacts than the height fields (at 2 MB both overflow), so the height fields' picks stand, and it says so;
+    # the pick its contact budget stopped runs again to its end without it: the same pick as the user's own hfield's
+    tried = verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=2, contact_budget=20)))
     switch = tried.summary["fidelity"]["tips_switched"]
     assert switch["first_overflow"] == 0 and switch["arena_full"] == 1 and switch["cells_arena_full"] == 1, switch
-    assert switch["kept"] == "hfield"
+    assert switch["kept"] == "hfield" and switch["rerun_without_budget"] == 1
     assert tried.summary["settings"]["tips_as"] == "hfield" and tried.summary["verdict"] == "inconclusive"
+    assert tried.summary["settings"]["contact_budget"] is None
+    assert (tried.trials[0].outcome, tried.trials[0].overflow) == (ramps.trials[0].outcome, ramps.trials[0].overflow)
+    assert "first in pick 0, and as exact cells they filled it in 1 pick(s); so the height fields' picks stand, those " \
+           "that passed the budget run again without it: the arena was full in 1 pick(s)" in " ".join(outputs.lines(tried.summary))
     assert "with the tips as exact cells they overflowed it in 1 pick" in tried.summary["inconclusive_reason"]
     with pytest.raises(GeometryError, match=r"MuJoCo crashed .* stops \(mj_stackAlloc: out of memory.* 0.1 MB arena"):
         verify(inp, replace(opts, settings=scene.SimSettings(arena_mb=0.1)))
+
+
+def test_a_pick_past_the_contact_budget_stops_there_and_the_stage_simulates_the_tips_as_cells():
+    """Each step's cost grows with the contacts' square (the corpus ring's tips made 1,337 contacts in
+    a displaced pick's shake, 0.16 s a step, for 10 minutes before they filled the 256 MB arena):
+    a height-field pick whose contacts pass the settings' budget stops at that step and counts as
+    overflowed, so the stage (tips "auto") simulates the tips as exact cells, without the budget;
+    a user's own choice of tips runs without it."""
+    from gafd_cad.verify.stage import VerifyOptions, verify
+
+    inp = box_grasp(size=(20.0, 100.0, 40.0), tip=(60.0, 30.0), mu=0.5)  # wide pads flat on the box: many contacts
+    part, fingers = geometry(inp, 0.2, 0.5, (0.0, 0.0), tips_as="hfield")
+    s = scene.SimSettings(tips_as="hfield", contact_budget=20)
+    pick = trial.Pick(scene.build(inp, part, fingers, s, 3.0).model(), trial.PickSpec.of(inp), s, 3.0)
+    r = pick.run(0, trial.PoseError(0.0, 0.0, 0.0))
+    sched = pick._schedule()
+    assert pick.halted and r.overflow == 1 and pick.d.ncon > 20, (pick.halted, r.overflow, pick.d.ncon)
+    assert sched[0] < pick.d.time < sched[3], (pick.d.time, sched)  # stopped while closing or lifting, not run on
+    free = trial.Pick(pick.m, pick.inp, replace(s, contact_budget=None), 3.0)
+    assert free.run(0, trial.PoseError(0.0, 0.0, 0.0)).overflow == 0 and not free.halted
+    assert free.d.time > sched[4]  # the same pick without the budget runs to its end
+    assert replace(s, tips_as="hfield").resolved(False).contact_budget is None  # --sim-tips hfield: no budget
+    assert scene.SimSettings(contact_budget=20).resolved(False).contact_budget == 20  # auto: height fields with it
+    opts = VerifyOptions(trials=0, refine_trials=0, margins=False, grip_force_n=3.0, reuse=False, workers=1,
+                         settings=scene.SimSettings(contact_budget=20))
+    v = verify(inp, opts)
+    switch = v.summary["fidelity"]["tips_switched"]
+    assert switch["first_overflow"] == 0 and switch["contact_budget"] == 20 and switch["kept"] == "cells", switch
+    assert v.summary["settings"]["tips_as"] == "cells" and v.summary["settings"]["contact_budget"] is None
+    assert v.summary["arena_full"] == 0 and v.trials[0].overflow == 0
+    assert "filled MuJoCo's arena, or made more than 20 contacts, in 1 pick(s)" in " ".join(outputs.lines(v.summary))
 
 
 def test_a_cached_pick_that_stops_the_pool_stops_it_once_the_picks_before_it_are_in():
@@ -109,8 +146,8 @@ def test_tips_whose_height_fields_fill_the_arena_are_simulated_as_cells(tmp_path
     assert v["settings"]["tips_as"] == "cells" and v["arena_full"] == 0 and v["trials"] == 0
     assert v["nominal"] != "unstable" and "arena" not in v["inconclusive_reason"]
     assert "<hfield" not in (out / "sim" / "scene.xml").read_text()  # the scene a user opens is the one simulated
-    assert "their height fields filled MuJoCo's arena in 1 pick(s), so the picks were simulated with them as exact " \
-           "cells" in r.stdout
+    assert "their height fields filled MuJoCo's arena, or made more than 1000 contacts, in 1 pick(s), so the picks " \
+           "were simulated with them as exact cells" in r.stdout
     assert "tips as cells" in (out / "report.html").read_text()
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..grasp import task, wrench
-from .trial import _AMP_PEAK, _PEAK
+from .shake import AMP_PEAK, PEAK
 
 G = 9.81
 
@@ -34,7 +34,7 @@ def disturbances(inp, s) -> np.ndarray:
             out.append(m * (G * down - sg * s.shake_g * G * e))
     theta = np.radians(s.rotary_deg)
     w = 2 * np.pi * s.rotary_hz
-    alpha = theta / _AMP_PEAK[s.shake_periods] * w * w * _PEAK[s.shake_periods]  # rad/s^2
+    alpha = theta / AMP_PEAK[s.shake_periods] * w * w * PEAK[s.shake_periods]  # rad/s^2
     flange = np.array([0.0, 0.0, -inp.standoff_mm])
     I_mm = np.asarray(inp.inertia_C_kg_m2, dtype=float) * 1e6  # kg mm^2
     rows = [np.r_[f, np.zeros(3)] for f in out]

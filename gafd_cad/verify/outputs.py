@@ -122,14 +122,15 @@ def _svg_trials(trials, mm: float, deg: float) -> str:
 
 def _svg_margins(m: dict) -> str:
     """Break-away force and torque per hand axis, as multiples of the weight (bars; capped ones hatched)."""
-    rows = [(f"F {k}", v, m["force_weights"][k]) for k, v in m["force_n"].items()]
-    rows += [(f"T {k}", v, m["torque_weights"][k]) for k, v in m["torque_n_m"].items()]
-    finite = [w for _, _, w in rows if w is not None]
+    rows = [(f"F {k}", f"force {k}", v, m["force_weights"][k]) for k, v in m["force_n"].items()]
+    rows += [(f"T {k}", f"torque {k}", v, m["torque_weights"][k]) for k, v in m["torque_n_m"].items()]
+    full = m.get("arena_full") or []
+    finite = [w for *_, w in rows if w is not None]
     cap_w = max(finite + [1.0]) * 1.1
     W, bar, pad = 520, 18, 70
     H = len(rows) * (bar + 6) + 30
     el = []
-    for i, (name, v, w) in enumerate(rows):
+    for i, (name, ramp, v, w) in enumerate(rows):
         y = 10 + i * (bar + 6)
         held = w is None
         ww = (W - pad - 120) * (1.0 if held else min(w / cap_w, 1.0))
@@ -137,7 +138,7 @@ def _svg_margins(m: dict) -> str:
         el.append(f'<rect x="{pad}" y="{y}" width="{ww:.1f}" height="{bar}" fill="{"#9bc" if held else "#2a6fb0"}"/>')
         unit = "N" if name.startswith("F") else "N m"
         label = "held at the cap" if held else f"{v:.3g} {unit} = {w:.1f} x weight"
-        if ("force " if name.startswith("F") else "torque ") + name[2:] in (m.get("arena_full") or []):
+        if ramp in full:
             label += " (arena full)"
         el.append(f'<text x="{pad + ww + 6:.1f}" y="{y + 13}" font-size="12">{label}</text>')
     return f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}">{"".join(el)}</svg>'
@@ -154,10 +155,15 @@ def _switched(sw) -> str:
     """The engine row's words for the stage's own switch of the tips to exact cells."""
     if not sw:
         return ""
-    how = ("so the picks were simulated with them as exact cells" if sw.get("kept") == "cells" else
-           "and as exact cells " + ("they could not be simulated" if sw.get("error") else
-                                    f"in {sw.get('cells_arena_full')} pick(s) too"))
-    return f" (their height fields filled MuJoCo's arena in {sw['arena_full']} pick(s), {how})"
+    past = f", or made more than {sw['contact_budget']} contacts," if sw.get("contact_budget") is not None else ""
+    if sw.get("kept") == "cells":
+        return (f" (their height fields filled MuJoCo's arena{past} in {sw['arena_full']} pick(s), so the picks were "
+                "simulated with them as exact cells)")
+    cells = "they could not be simulated" if sw.get("error") else f"they filled it in {sw.get('cells_arena_full')} pick(s)"
+    rerun = (f"; so the height fields' picks stand, those that passed the budget run again without it: the arena was "
+             f"full in {sw['arena_full']} pick(s)" if "rerun_without_budget" in sw else
+             f"; so the height fields' picks stand: the arena was full in {sw['arena_full']} pick(s)")
+    return f" (their height fields filled MuJoCo's arena{past} first in pick {sw['first_overflow']}, and as exact cells {cells}{rerun})"
 
 
 def section(v) -> str:

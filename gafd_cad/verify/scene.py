@@ -70,6 +70,12 @@ class SimSettings:
     #: MuJoCo's per-model arena: a part resting on many cells makes many contacts, and a wrapped
     #: (--closure form) fingertip many more; MuJoCo 4.0.1 crashes once they overflow it
     arena_mb: float = 256
+    #: with ``tips_as="auto"``: a height-field pick whose contacts pass this many stops there and counts
+    #: as overflowed, so the stage simulates the tips as cells (see :meth:`resolved`). Each step's cost
+    #: grows with the contacts' square: on the corpus ring a displaced pick's tips made 1,337 contacts
+    #: in the shake, 0.16 s a step, and ran 10 minutes before they filled the 256 MB arena; the lamp
+    #: cap's nominal pick peaks at 260. None: no budget (the arena's own limit only)
+    contact_budget: int | None = 1000
     #: the timestep for a design with V-grooved tips (None: ``timestep_s`` there too). A round part
     #: held on the groove's lines of contact turns about its axis in the hand by an integration
     #: drift that shrinks with the step (the corpus bolt in grooves, 12 picks: all slipped, 3.2 to 13 deg,
@@ -89,8 +95,10 @@ class SimSettings:
 
     def resolved(self, grooved: bool) -> "SimSettings":
         """These settings for a design (``grooved``: with V-grooved tips): ``tips_as="auto"`` made
-        "cells" for grooved tips, else "hfield"; the grooves' timestep taken."""
-        s = self if self.tips_as != "auto" else replace(self, tips_as="cells" if grooved else "hfield")
+        "cells" for grooved tips, else "hfield" with the contact budget (which only the stage's
+        switch to cells uses: a user's own choice of tips runs without it); the grooves' timestep taken."""
+        s = replace(self, contact_budget=None) if self.tips_as != "auto" or grooved else self
+        s = s if s.tips_as != "auto" else replace(s, tips_as="cells" if grooved else "hfield")
         g = s.groove_timestep_s
         if grooved and g:
             s = replace(s, timestep_s=g, solref=(2 * g, s.solref[1]))

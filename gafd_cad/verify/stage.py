@@ -116,6 +116,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         inp = replace(inp, mu=float(opts.friction))
     auto_tips = opts.settings.tips_as == "auto"
     opts = opts.resolved(inp.grooved)
+    if scene is not None:  # a given scene is run as it is: no switch of its tips, so no budget for one
+        opts = replace(opts, settings=replace(opts.settings, contact_budget=None))
 
     hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
@@ -159,6 +161,14 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         if picked:
             opts, (sc, bodies, overlap, step, results, breaks) = picked
             kept = switched["ran"]
+    if opts.settings.contact_budget is not None and any(
+            r is not None and (r[1] if isinstance(r, tuple) else r.overflow) > 0 for r in results + breaks):
+        store.save()  # the height fields stand (a ramp, or a given scene, or the cells overflowed too): the first
+        # pass's picks kept for the next verify's, and those the budget may have stopped run to their end without it
+        opts, store, results, breaks, dropped = _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks)
+        kept = max(0, kept - dropped)
+        if switched:
+            switched["rerun_without_budget"] = dropped
     if any(r is None for r in results + breaks):  # the height fields' picks stand: the dropped ones run now
         results, breaks, more = simulate(sc, spec, opts.settings, force, workers, jobs, ramps, store, progress)
         ran, kept, hfield = ran + more, kept + more, results
@@ -174,8 +184,9 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     refine_crash = ""
     if min(opts.refine_trials, opts.trials) > 0 and bodies:
         try:
-            refine = _refine(inp, opts, force, spec, errors, results, workers, step)
-            retime = _refine(inp, opts, force, spec, errors, results, workers, base=(bodies[0], bodies[1:]))
+            fine = replace(opts, settings=replace(opts.settings, contact_budget=None))  # no switch there: the arena only
+            refine = _refine(inp, fine, force, spec, errors, results, workers, step)
+            retime = _refine(inp, fine, force, spec, errors, results, workers, base=(bodies[0], bodies[1:]))
         except GeometryError as e:  # MuJoCo crashed on the finer model: the base figures stand, unconfirmed
             refine_crash = str(e)
     fidelity = {
@@ -192,7 +203,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     fidelity["within_bounds"] = within_bounds(nominal)
     arena_full = sum(r.overflow > 0 for r in results)  # picks whose contacts overflowed MuJoCo's arena
     why = reasons(nominal, overlap, refine, retime, arena_full, refine_crash, opts.settings.arena_mb,
-                  opts.settings.tips_as, switched)
+                  opts.settings.tips_as, switched, opts.settings.contact_budget)
     if why:
         verdict = "inconclusive"
     else:
@@ -223,17 +234,20 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
 
 def _as_cells(inp, opts, force, spec, steps: int, jobs, ramps, workers, first: int, progress, geometry_progress):
     """The picks again with the tips as exact cells, after their height fields made more contacts
-    than MuJoCo's arena holds in trial ``first`` (the first in order that did; up to 50 contacts a
-    part cell where a flat face lies across a height field: the corpus machined block's 16,000).
+    than MuJoCo's arena holds, or than the settings' contact budget, in trial ``first`` (the first in
+    order that did; up to 50 contacts a part cell where a flat face lies across a height field: the
+    corpus machined block's 16,000).  The cells run without the budget.
     Returns the record of the switch and, when no pick up to ``first`` overflowed on the cells, the
     new (options, scene, bodies, overlap, geometry step, results, breaks); None: the height
     fields' picks stand (the cells overflowed by then too, or could not be simulated).  The rule
     looks only at the picks up to ``first``, which have run on both, so a later verify that
     finds every pick in the cache chooses the same."""
     t = time.perf_counter()
-    log.info("the tips' height fields overflowed MuJoCo's arena in trial %d: simulating with the tips as cells", first)
-    out = {"from": "hfield", "to": "cells", "first_overflow": first, "ran": 0, "geometry_seconds": 0.0}
-    cells = replace(opts, settings=replace(opts.settings, tips_as="cells"))
+    log.info("the tips' height fields overflowed MuJoCo's arena (or made more than %s contacts) in trial %d: simulating "
+             "with the tips as cells", opts.settings.contact_budget, first)
+    out = {"from": "hfield", "to": "cells", "first_overflow": first, "contact_budget": opts.settings.contact_budget,
+           "ran": 0, "geometry_seconds": 0.0}
+    cells = replace(opts, settings=replace(opts.settings, tips_as="cells", contact_budget=None))  # the arena's limit only
     step = _counter(geometry_progress, steps)  # as many collision bodies as the height fields' passes
     try:
         sc, bodies, overlap = _scene(inp, cells, force, spec, step)
@@ -248,6 +262,23 @@ def _as_cells(inp, opts, force, spec, steps: int, jobs, ramps, workers, first: i
     out["kept"] = "hfield" if any(r.overflow > 0 for r in res[:first + 1]) else "cells"
     out["seconds"] = round(time.perf_counter() - t, 3)
     return out, ((cells, (sc, bodies, overlap, step, res, breaks)) if out["kept"] == "cells" else None)
+
+
+def _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks):
+    """The options without the contact budget, their store, and the picks with every overflowed one
+    (stopped at the budget, or on a full arena: the result does not tell) dropped to run again; the
+    others ran as they would have without it, and are kept in the store; and how many were dropped."""
+    opts = replace(opts, settings=replace(opts.settings, contact_budget=None))
+    store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
+    dropped = 0
+    for kind, got, todo in (("trial", results, jobs), ("ramp", breaks, ramps)):
+        for i, r in enumerate(got):
+            n = r[1] if kind == "ramp" and r is not None else getattr(r, "overflow", None)
+            if n == 0:
+                store.put(kind, todo[i], r)
+            elif n is not None:
+                got[i], dropped = None, dropped + 1
+    return opts, store, results, breaks, dropped
 
 
 def _scene(inp, opts, force, spec, step, scene=None):

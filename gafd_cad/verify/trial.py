@@ -15,6 +15,7 @@ import numpy as np
 from ..kinds import GraspType
 from .records import PickSpec, PoseError, TrialResult  # noqa: F401 - the records of a pick, used with it
 from .scene import MM, SimSettings
+from .shake import AMP_PEAK, PEAK, window
 
 G = 9.81
 #: the part moved more than this before the jaws closed: the fingers hit it on the way in
@@ -41,12 +42,10 @@ class Pick:
         mujoco.set_mju_user_warning(lambda msg: None)  # counted in mjData.warning, read after each pick, not printed
         self.m, self.inp, self.s, self.F = model, inp, s, grip_force_n
         self.d = mujoco.MjData(model)
-        jid = {n: model.joint(n).id for n in ("hand_x", "hand_y", "hand_z", "hand_rx", "hand_ry", "hand_rz",
-                                                "jaw1", "jaw2", "part")}
-        self.hand_q = np.array([model.jnt_qposadr[jid[n]] for n in ("hand_x", "hand_y", "hand_z", "hand_rx",
-                                                                      "hand_ry", "hand_rz")])
-        self.hand_v = np.array([model.jnt_dofadr[jid[n]] for n in ("hand_x", "hand_y", "hand_z", "hand_rx",
-                                                                     "hand_ry", "hand_rz")])
+        hand = ("hand_x", "hand_y", "hand_z", "hand_rx", "hand_ry", "hand_rz")
+        jid = {n: model.joint(n).id for n in hand + ("jaw1", "jaw2", "part")}
+        self.hand_q = np.array([model.jnt_qposadr[jid[n]] for n in hand])
+        self.hand_v = np.array([model.jnt_dofadr[jid[n]] for n in hand])
         self.jaw_q = np.array([model.jnt_qposadr[jid["jaw1"]], model.jnt_qposadr[jid["jaw2"]]])
         self.part_q = model.jnt_qposadr[jid["part"]]
         self.arc_q = {}
@@ -58,6 +57,7 @@ class Pick:
         #: the fixture's weld (scene.build adds it with --fixture), -1 without one
         self.fixture = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, "fixture") if inp.fixture else -1
         self.hold: bool = False  # the fixture holds the part now
+        self.halted = False  # the contacts passed the settings' budget: the pick stops stepping
         self.release_t = 0.0
         self.part_b = model.body("part").id
         self.hand_b = model.body("hand").id
@@ -104,10 +104,10 @@ class Pick:
         for k in range(3):  # linear along x, y, z of the hand, then rotary about them, one after the other
             r = (shake - k * lin) / lin
             on = (r >= 0) & (r < 1)
-            q[on, k] += _shake(r[on], s.shake_periods) * self._linear_amp
+            q[on, k] += window(r[on], s.shake_periods) * self._linear_amp
             r = (shake - 3 * lin - k * rot) / rot
             on = (r >= 0) & (r < 1)
-            q[on, 3 + k] = _shake(r[on], s.shake_periods) * self._rotary_amp
+            q[on, 3 + k] = window(r[on], s.shake_periods) * self._rotary_amp
         v = np.gradient(q, dt, axis=0)
         step = np.clip((t - sched[1]) * s.jaw_speed_m_s / MM, 0.0, abs(self.q_end - self.q_a))
         target = np.where(t < sched[1], self.q_a, self.q_a + np.sign(self.q_end - self.q_a) * step) * MM
@@ -117,11 +117,11 @@ class Pick:
     def _linear_amp(self) -> float:
         """Amplitude (m) whose windowed shake peaks at shake_g."""
         w = 2 * np.pi * self.s.shake_hz
-        return self.s.shake_g * G / (w * w * _PEAK[self.s.shake_periods])
+        return self.s.shake_g * G / (w * w * PEAK[self.s.shake_periods])
 
     @property
     def _rotary_amp(self) -> float:
-        return np.radians(self.s.rotary_deg) / _AMP_PEAK[self.s.shake_periods]
+        return np.radians(self.s.rotary_deg) / AMP_PEAK[self.s.shake_periods]
 
     # ------------------------------------------------------------------ one run
     def put_jaws(self, q: float) -> None:
@@ -133,6 +133,7 @@ class Pick:
     def reset(self, err: PoseError) -> None:
         mj, m, d = self.mj, self.m, self.d
         mj.mj_resetData(m, d)
+        self.halted = False
         c = self.inp.com_C
         com = np.array([c[0], -c[1], -c[2]]) * MM
         a = np.radians(err.yaw_deg)
@@ -226,8 +227,7 @@ class Pick:
         return (depth, force) if hit else None
 
     def _penetration(self) -> float:
-        d = self.d
-        worst = 0.0
+        d, worst = self.d, 0.0
         for c in d.contact[:d.ncon]:
             g1, g2 = c.geom1, c.geom2
             if (g1 in self.part_geoms and g2 in self.finger_geoms) or (g2 in self.part_geoms and g1 in self.finger_geoms):
@@ -240,7 +240,8 @@ class Pick:
         m, d, mj = self.m, self.d, self.mj
         q, v, target = traj
         dt = m.opt.timestep
-        while d.time < t_end - 1e-12:
+        budget = self.s.contact_budget
+        while d.time < t_end - 1e-12 and not self.halted:
             i = int(round(d.time / dt))
             d.qpos[self.hand_q] = q[i]
             d.qvel[self.hand_v] = v[i]
@@ -250,7 +251,8 @@ class Pick:
             if self.hold and d.time >= self.release_t:
                 d.eq_active[self.fixture], self.hold = 0, False
             mj.mj_step(m, d)
-            if watch is not None and i % 4 == 0 and watch():
+            self.halted = budget is not None and d.ncon > budget  # a pick this heavy runs on the tips as cells
+            if self.halted or (watch is not None and i % 4 == 0 and watch()):
                 break
         return d.time
 
@@ -302,7 +304,7 @@ class Pick:
 
         self.step_to(sched[3], traj, watch=watch)
         forces, pen = [], 0.0
-        while d.time < sched[4] - 1e-12 and worst[0] <= 3 * DROP_MM:
+        while d.time < sched[4] - 1e-12 and worst[0] <= 3 * DROP_MM and not self.halted:
             self.step_to(min(sched[4], d.time + 0.01), traj, watch=watch)
             forces.append(self.squeeze())
             pen = max(pen, self._penetration())
@@ -329,8 +331,10 @@ class Pick:
                            alone_mm, float(alone_deg), self.overflow())
 
     def overflow(self) -> int:
+        """The steps whose contacts overflowed MuJoCo's arena, and one more when the contacts passed
+        the settings' budget and stopped the pick (what follows was not simulated)."""
         w = self.mj.mjtWarning
-        return int(sum(self.d.warning[int(k)].number for k in (w.mjWARN_CNSTRFULL, w.mjWARN_CONTACTFULL)))
+        return int(sum(self.d.warning[int(k)].number for k in (w.mjWARN_CNSTRFULL, w.mjWARN_CONTACTFULL))) + self.halted
 
     def breakaway(self, direction: np.ndarray, torque: bool, cap: float, ramp_s: float = 1.5) -> tuple[float, int]:
         """The force (N) or torque (N m) along ``direction`` (world) at which the held part slips
@@ -364,36 +368,20 @@ class Pick:
         if getattr(self, "_held", None) is None:
             self.reset(PoseError(0.0, 0.0, 0.0))
             self.step_to(sched[4], traj)
-            self._held_full = self.overflow()  # a hold reached on dropped contacts makes every ramp's figure suspect
+            # a hold reached on dropped contacts (or stopped at the budget) makes every ramp's figure suspect
+            self._held_full, self._held_halted = self.overflow(), self.halted
             self._held = np.empty(mj.mj_stateSize(m, spec))
             mj.mj_getState(m, d, self._held, spec)
         else:
             mj.mj_setState(m, d, self._held, spec)
             mj.mj_forward(m, d)
+            self.halted = self._held_halted
 
     def _traj(self, sched, shake: bool):
         key = (tuple(sched), shake)
         if getattr(self, "_cache", (None,))[0] != key:
             self._cache = (key, self.trajectory(sched, self.duration(sched, shake), shake))
         return self._cache[1]
-
-
-def _shake(u: np.ndarray, periods: int) -> np.ndarray:
-    """A windowed sine over [0, 1): ``periods`` periods under a Hann window (smooth ends)."""
-    return np.sin(2 * np.pi * periods * u) * np.sin(np.pi * u) ** 2
-
-
-def _peaks(periods: int) -> tuple[float, float]:
-    """The windowed sine's peak acceleration and peak value, per unit amplitude, relative to a
-    plain sine of the same frequency."""
-    u = np.linspace(0, 1, 20001)
-    x = _shake(u, periods)
-    a = np.gradient(np.gradient(x, u), u) / (2 * np.pi * periods) ** 2
-    return float(np.abs(a).max()), float(np.abs(x).max())
-
-
-_PEAK = {n: _peaks(n)[0] for n in (1, 2, 3)}
-_AMP_PEAK = {n: _peaks(n)[1] for n in (1, 2, 3)}
 
 
 def _angle(R: np.ndarray) -> float:

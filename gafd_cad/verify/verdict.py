@@ -29,12 +29,14 @@ def within_bounds(nominal) -> bool:
 
 
 def reasons(nominal, overlap: dict, refine: dict | None, retime: dict | None, arena_full: int,
-            refine_crash: str, arena_mb: float, tips_as: str = "hfield", switched: dict | None = None) -> list[str]:
+            refine_crash: str, arena_mb: float, tips_as: str = "hfield", switched: dict | None = None,
+            budget: int | None = None) -> list[str]:
     """Why the verdict is inconclusive, one clause a reason (none: the figures stand).
     ``nominal``: the nominal pick's TrialResult; ``overlap``: each finger's geometry into the
     part's at the contacts (mm); ``refine`` / ``retime``: the finer passes' records; ``arena_full``:
     the base picks whose contacts filled MuJoCo's arena of ``arena_mb`` MB, the tips given as ``tips_as``;
-    ``switched``: the stage's own try of the tips as cells after their height fields overflowed it."""
+    ``switched``: the stage's own try of the tips as cells after their height fields overflowed it;
+    ``budget``: the height fields' contact budget (a pick past it stops, counted as overflowed)."""
     stable = refine is None or abs(refine["shift"]) <= MAX_REFINE_SHIFT
     steady = retime is None or abs(retime["shift"]) <= MAX_REFINE_SHIFT
     why = []
@@ -70,8 +72,9 @@ def reasons(nominal, overlap: dict, refine: dict | None, retime: dict | None, ar
             way = "a height-field tip makes up to 50 a part cell; verify with --sim-tips cells (exact tip cells make a few)"
         else:
             way = "the tips were exact cells already; report the part"
-        why.append(f"MuJoCo's {arena_mb:g} MB arena was full in {full} simulated pick(s), so it dropped contacts and "
-                   f"their outcomes are not physics ({way})")
+        past = f" (or the contacts passed the budget of {budget}, which stops a pick)" if budget is not None else ""
+        why.append(f"MuJoCo's {arena_mb:g} MB arena was full{past} in {full} simulated pick(s), so it dropped contacts "
+                   f"and their outcomes are not physics ({way})")
     if refine_crash:
         why.append("the twice finer geometry or timestep could not be simulated (MuJoCo crashed on it: its contacts "
                    f"overflow the {arena_mb:g} MB arena), so the figures of the base geometry are not confirmed")
