@@ -161,9 +161,8 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
         if picked:
             opts, (sc, bodies, overlap, step, results, breaks) = picked
             kept = switched["ran"]
-    if opts.settings.contact_budget is not None and any(
-            r is not None and (r[1] if isinstance(r, tuple) else r.overflow) > 0 for r in results + breaks):
-        store.save()  # the height fields stand (a ramp, or a given scene, or the cells overflowed too): the first
+    if opts.settings.contact_budget is not None and any(_overflow(r) for r in results + breaks):
+        store.save()  # the height fields stand (the cells overflowed too, or only a ramp passed it): the first
         # pass's picks kept for the next verify's, and those the budget may have stopped run to their end without it
         opts, store, results, breaks, dropped = _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks)
         kept = max(0, kept - dropped)
@@ -273,12 +272,17 @@ def _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks):
     dropped = 0
     for kind, got, todo in (("trial", results, jobs), ("ramp", breaks, ramps)):
         for i, r in enumerate(got):
-            n = r[1] if kind == "ramp" and r is not None else getattr(r, "overflow", None)
+            n = _overflow(r)
             if n == 0:
                 store.put(kind, todo[i], r)
             elif n is not None:
                 got[i], dropped = None, dropped + 1
     return opts, store, results, breaks, dropped
+
+
+def _overflow(r) -> int | None:
+    """A trial's (TrialResult) or a ramp's ((figure, steps)) overflowed steps; None: not run."""
+    return None if r is None else r[1] if isinstance(r, tuple) else r.overflow
 
 
 def _scene(inp, opts, force, spec, step, scene=None):
