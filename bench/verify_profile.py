@@ -44,14 +44,15 @@ def main(argv=None) -> int:
     ap.add_argument("--finger-cells", action="store_true")
     ap.add_argument("--contacts", action="store_true", help="count the contacts step by step, grouped at the peak")
     ap.add_argument("--error", type=float, default=0.2, help="the collision geometry's error near the contacts, mm")
-    ap.add_argument("--ledge-baseline", action="store_true",
+    baseline = ap.add_mutually_exclusive_group()
+    baseline.add_argument("--ledge-baseline", action="store_true",
                     help="the same pick again with the grids refined through ledges (the rule before), and the ratio")
     ap.add_argument("--trial", type=int, default=0,
                     help="profile the stage's trial N (its seeded pose error, --seed 0, the design's pose error) instead "
                          "of the nominal pick (0)")
     ap.add_argument("--budget", type=int, default=None,
                     help="the height fields' contact budget (default the stage's; 0: none)")
-    ap.add_argument("--budget-baseline", action="store_true",
+    baseline.add_argument("--budget-baseline", action="store_true",
                     help="the same pick again without the contact budget, and the ratio")
     args = ap.parse_args(argv)
     if args.budget_baseline:
@@ -72,13 +73,14 @@ def main(argv=None) -> int:
         before = _profile(args)
     finally:
         pieces.CONVERGED = keep
-    print(f"nominal pick: {ours:.1f} s against {before:.1f} s with the grids refined through ledges "
+    print(f"{'nominal pick' if args.trial == 0 else f'trial {args.trial}'}: {ours:.1f} s against {before:.1f} s with the "
+          "grids refined through ledges "
           f"(ratio {ours / before:.2f})")
     return 0
 
 
 def _profile(args) -> float:
-    """Build and profile one nominal pick; its seconds."""
+    """Build and profile one pick (the nominal one, or the stage's trial ``--trial``); its seconds."""
 
     import mujoco
     import numpy as np

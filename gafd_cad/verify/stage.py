@@ -117,7 +117,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     auto_tips = opts.settings.tips_as == "auto"
     opts = opts.resolved(inp.grooved)
     if scene is not None:  # a given scene is run as it is: no switch of its tips, so no budget for one
-        opts = replace(opts, settings=replace(opts.settings, contact_budget=None))
+        opts = _no_budget(opts)
 
     hand = shake_force(inp, opts.settings)
     force = opts.grip_force_n if opts.grip_force_n is not None else \
@@ -183,7 +183,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     refine_crash = ""
     if min(opts.refine_trials, opts.trials) > 0 and bodies:
         try:
-            fine = replace(opts, settings=replace(opts.settings, contact_budget=None))  # no switch there: the arena only
+            fine = _no_budget(opts)  # no switch there: the arena's limit only
             refine = _refine(inp, fine, force, spec, errors, results, workers, step)
             retime = _refine(inp, fine, force, spec, errors, results, workers, base=(bodies[0], bodies[1:]))
         except GeometryError as e:  # MuJoCo crashed on the finer model: the base figures stand, unconfirmed
@@ -246,7 +246,7 @@ def _as_cells(inp, opts, force, spec, steps: int, jobs, ramps, workers, first: i
              "with the tips as cells", opts.settings.contact_budget, first)
     out = {"from": "hfield", "to": "cells", "first_overflow": first, "contact_budget": opts.settings.contact_budget,
            "ran": 0, "geometry_seconds": 0.0}
-    cells = replace(opts, settings=replace(opts.settings, tips_as="cells", contact_budget=None))  # the arena's limit only
+    cells = _no_budget(opts, tips_as="cells")  # the arena's limit only
     step = _counter(geometry_progress, steps)  # as many collision bodies as the height fields' passes
     try:
         sc, bodies, overlap = _scene(inp, cells, force, spec, step)
@@ -267,7 +267,7 @@ def _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks):
     """The options without the contact budget, their store, and the picks with every overflowed one
     (stopped at the budget, or on a full arena: the result does not tell) dropped to run again; the
     others ran as they would have without it, and are kept in the store; and how many were dropped."""
-    opts = replace(opts, settings=replace(opts.settings, contact_budget=None))
+    opts = _no_budget(opts)
     store = memo.Store(memo.key(sc, spec, opts.settings, force) if opts.reuse else None)
     dropped = 0
     for kind, got, todo in (("trial", results, jobs), ("ramp", breaks, ramps)):
@@ -278,6 +278,11 @@ def _unbudgeted(opts, sc, spec, force, jobs, ramps, results, breaks):
             elif n is not None:
                 got[i], dropped = None, dropped + 1
     return opts, store, results, breaks, dropped
+
+
+def _no_budget(opts: VerifyOptions, **settings) -> VerifyOptions:
+    """The options with the settings' contact budget off (and any other ``settings`` changed)."""
+    return replace(opts, settings=replace(opts.settings, contact_budget=None, **settings))
 
 
 def _overflow(r) -> int | None:
