@@ -151,11 +151,18 @@ def test_timeout_stops_a_long_opencascade_call(tmp_path):
 def _start_and_wait_for_partial(tmp_path: Path, *args: str) -> subprocess.Popen:
     proc = subprocess.Popen([sys.executable, "-m", "gafd_cad", str(PARTS / "ping_pong_ball.step"), "--no-verify", "-o",
                              str(tmp_path / "o"), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for _ in range(600):
+    # 3000 points make 4.5 million grasp sets: about 40 s to the first file alone, and more than
+    # 60 s beside the other pytest worker in CI, so wait long, but not on a run that already ended
+    deadline = time.monotonic() + 400
+    while time.monotonic() < deadline:
         if list(tmp_path.glob(".o.partial-*")):
             return proc
+        if proc.poll() is not None:
+            _, err = proc.communicate()
+            raise AssertionError(f"gafd-cad ended (exit {proc.returncode}) before it started writing: {err}")
         time.sleep(0.1)
     proc.kill()
+    proc.communicate()
     raise AssertionError("gafd-cad never started writing")
 
 
