@@ -7,6 +7,8 @@ the nominal pick with MuJoCo's own timers (collision against the rest of the ste
     python bench/verify_profile.py OUT --error 0.1 --ledge-baseline  # the refine pass's geometry, both grid rules
     python bench/verify_profile.py OUT --trial 27 --contacts         # the stage's seeded trial 27, not the nominal pick
     python bench/verify_profile.py OUT --trial 27 --budget-baseline  # that pick with and without the contact budget
+    python bench/verify_profile.py OUT --cell-baseline   # the part's cells to 0.25 mm near the contacts, and 0.5 mm
+    python bench/verify_profile.py OUT --trial 14 --budget 0 --noslip 0  # MuJoCo's noslip pass off
 
 ``--finger-cells`` builds each finger (tips included) as the octree's exact cells within 0.2 mm
 near the tips (``SimSettings(tips_as="cells")``, with MuJoCo's native CCD), the alternative to a
@@ -27,6 +29,10 @@ The height-field pick runs with the stage's contact budget (``SimSettings.contac
 the stage's ``--sim-tips auto`` uses: a pick past it stops and the stage runs the tips as cells);
 ``--budget N`` sets it (0: none), ``--budget-baseline`` runs the pick again without it and prints
 the ratio of the two picks' times.
+
+``--cell-baseline`` profiles the pick a second time with the octree's cells no smaller than
+0.5 mm near the contacts too (``pieces.MIN_CELL_NEAR_MM``, the rule before 0.25 mm; the cache key
+holds it), and prints the ratio.  ``--noslip N`` sets MuJoCo's noslip iterations (the stage's 3).
 """
 
 from __future__ import annotations
@@ -52,9 +58,25 @@ def main(argv=None) -> int:
                          "of the nominal pick (0)")
     ap.add_argument("--budget", type=int, default=None,
                     help="the height fields' contact budget (default the stage's; 0: none)")
+    ap.add_argument("--noslip", type=int, default=None, help="MuJoCo's noslip iterations (default the stage's)")
     baseline.add_argument("--budget-baseline", action="store_true",
                     help="the same pick again without the contact budget, and the ratio")
+    baseline.add_argument("--cell-baseline", action="store_true",
+                          help="the same pick again with the octree's cells 0.5 mm at least near the contacts too "
+                               "(the rule before), and the ratio")
     args = ap.parse_args(argv)
+    if args.cell_baseline:
+        from gafd_cad.verify import pieces
+
+        ours = _profile(args)
+        keep, pieces.MIN_CELL_NEAR_MM = pieces.MIN_CELL_NEAR_MM, 0.5
+        try:
+            print("baseline: the octree's cells 0.5 mm at least near the contacts")
+            before = _profile(args)
+        finally:
+            pieces.MIN_CELL_NEAR_MM = keep
+        print(f"pick: {ours:.1f} s against {before:.1f} s with 0.5 mm cells (ratio {ours / before:.2f})")
+        return 0
     if args.budget_baseline:
         ours = _profile(args)
         print("baseline: no contact budget")
@@ -101,6 +123,8 @@ def _profile(args) -> float:
     s = scene.SimSettings(tips_as=tips_as)
     budget = s.contact_budget if args.budget is None else (args.budget or None)
     s = replace(s, contact_budget=budget if tips_as == "hfield" else None)  # as the stage: on height fields only
+    if args.noslip is not None:
+        s = replace(s, noslip_iterations=args.noslip)
     force = max(inp.grip_force_min_n, inp.payload_force_n)
     m = scene.build(inp, part, fingers, s, force).model()
     pick = trial.Pick(m, trial.PickSpec.of(inp), s, force)

@@ -96,3 +96,41 @@ def test_a_ledge_the_grid_cannot_resolve_does_not_refine_the_field_past_a_step_s
     curved = tip_hfield(build.cut(tip_block(replace(tip, contact=[-R, 0.0, 0.0], depth_in=19.0)), sphere),
                         replace(tip, contact=[-R, 0.0, 0.0], depth_in=19.0), 0.01)
     assert curved.error_mm <= 0.01 and curved.spacing_mm < 1.0, (curved.error_mm, curved.spacing_mm)
+
+
+def _threaded_rod():
+    """A rod of radius 3 with six V-grooves 0.6 mm deep (a thread without its helix): the hull of
+    the whole rod is the plain cylinder, whose long facets span every groove."""
+    pts = [(0, 0), (3.0, 0)]
+    for k in range(6):
+        pts += [(3.0, k + 0.1), (2.4, k + 0.5), (3.0, k + 0.9)]
+    pts += [(3.0, 6.0), (0, 6.0)]
+    return cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).val().wrapped
+
+
+def test_the_cells_leave_a_groove_open_and_reach_their_error_near_the_contacts(monkeypatch):
+    """The octree keeps a cell whole when its hull stays within the error of it.  Its probes once
+    were the hull facets' centres and edge midpoints only, which lie on the crests here: the
+    rod's one cell was its cylinder, every groove filled, its error "0".  The depth of the
+    piece's surface under the hull catches them; near the contacts the cells go down to 0.25 mm,
+    where 0.5 mm cells leave a V's root above the error."""
+    from scipy.spatial import ConvexHull
+
+    from gafd_cad.occ import topo
+    from gafd_cad.verify import pieces
+
+    rod = _threaded_rod()
+    lo, hi = (np.asarray(b) for b in topo.bbox(rod))
+    regions = [(lo - 1.0, hi + 1.0)]
+    cells, err = pieces.octree_pieces(rod, regions, 0.2, 2.0)
+    assert 0 < err <= 0.2, err
+    # in every groove, 0.3 mm under the crests, no cell: the grooves stay open
+    probes = np.array([[0.0, -2.75, k + 0.5] for k in range(6)] + [[2.75, 0.0, k + 0.5] for k in range(6)])
+    for P in cells:
+        eq = ConvexHull(P).equations
+        inside = np.all(probes @ eq[:, :3].T + eq[:, 3] <= 1e-9, axis=1)
+        assert not inside.any(), probes[inside]
+    assert sum(ConvexHull(P).volume for P in cells) == pytest.approx(topo.volume_props(rod)[0], rel=0.02)
+    monkeypatch.setattr(pieces, "MIN_CELL_NEAR_MM", 0.5)
+    _, coarse = pieces.octree_pieces(rod, regions, 0.2, 2.0)
+    assert coarse > 0.2, coarse  # the floor, not the error, stops the split at 0.5 mm

@@ -91,3 +91,26 @@ def dense_bulge_mm(solid, cells) -> float:
 
     V, F = mesh.shape_mesh(solid, 0.01)
     return bulge_mm(cells, MeshQuery(V, F), samples=40)
+
+
+def depth_mm(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float) -> float:
+    """How deep the piece's tessellation (V, F) lies under the surface of the hull of ``P`` at its
+    deepest (mm), probed on a grid over every triangle no coarser than ``spacing`` (at most 16
+    steps an edge): a concavity the hull fills.  It catches a groove that the probes of
+    :func:`bulge_mm` (facets' centres and edge midpoints) miss where a hull facet spans it."""
+    try:
+        eq = ConvexHull(P).equations  # n . x + c <= 0 inside, |n| = 1
+    except (QhullError, ValueError):
+        return 0.0
+    tri = V[F]
+    edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    n = np.clip(np.ceil(edges / spacing), 1, 16).astype(int)
+    worst = 0.0
+    for k in np.unique(n):
+        i, j = np.triu_indices(k + 1)
+        w = np.column_stack([k - j, j - i, i]) / k
+        pts = np.einsum("gk,tkd->tgd", w, tri[n == k]).reshape(-1, 3)
+        for s0 in range(0, len(pts), 20000):
+            q = pts[s0:s0 + 20000]
+            worst = max(worst, float((-(q @ eq[:, :3].T + eq[:, 3])).min(axis=1).max(initial=0.0)))
+    return worst

@@ -1,17 +1,15 @@
 """Collision geometry for the physics engine, with its error measured in mm.
 
-MuJoCo collides every mesh geom as its convex hull: a fingertip that is "block minus
-workpiece" is a cavity, and so is a hollow part, and their hulls would fill it.  So:
+MuJoCo collides every mesh geom as its convex hull: a fingertip that is "block minus workpiece"
+is a cavity, and so is a hollow part, and their hulls would fill it.  So:
 
-- a fingertip becomes a height field (MuJoCo ``hfield``) over its face, the heights cast by
-  rays along the closing axis onto the exact B-rep finger: the imprint as it is, to the grid's
+- a fingertip becomes a height field (MuJoCo ``hfield``) over its face, the heights cast by rays
+  along the closing axis onto the exact B-rep finger: the imprint as it is, to the grid's
   resolution (the opening stroke's shadow cut leaves no undercut along that axis; a linkage's,
-  cut along its arc, may: the material a ray meets before the part is left out);
-- the rest of a finger (plate, body, bridges: boxes and swept boxes) becomes exact convex
-  cells: an octree of boxes intersected with the solid by OpenCascade, a piece kept whole
-  where its hull stays within the error of it, split otherwise;
-- the part becomes CoACD's convex pieces (its threshold set from a length in mm: CoACD's is a
-  fraction of the bounding-box diagonal), with exact cells in the contact regions.
+  cut along its arc, may: the material a ray meets before the part is left out), or exact cells;
+- the rest of a finger, and the part where the hand comes (its contact regions), become exact
+  convex cells: an octree of boxes intersected with the solid by OpenCascade, a piece kept whole
+  where its hull stays within the error of it, split otherwise (CoACD's pieces only to compare).
 
 Every error is measured, not assumed.  Results are cached by content hash (XDG cache folder).
 """
@@ -34,11 +32,11 @@ from .. import __version__
 from ..meshquery import MeshQuery
 from .fingerprint import cache_root, ocp_version, signature
 from . import hulls
-from .hulls import bulge_mm, clip_outside, dense_bulge_mm, hull
+from .hulls import bulge_mm, clip_outside, dense_bulge_mm, depth_mm, hull
 
 log = logging.getLogger(__name__)
 
-FORMAT = 2  # bump when the pieces for the same inputs change
+FORMAT = 3  # bump when the pieces for the same inputs change
 #: how a scene may give a fingertip (SimSettings.tips_as once resolved: its "auto" is not one)
 TIPS_AS = ("hfield", "cells", "columns")
 
@@ -288,14 +286,21 @@ def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
 
 
 # --------------------------------------------------------------------------- exact cells
-def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
-                  min_cell_mm: float = 0.5) -> tuple[list, float]:
+#: the octree's smallest cell (mm) where a cell meets a region, and elsewhere.  Near the contacts it
+#: bounds the error on a concave edge (a groove, a thread, an imprint's rim), which falls only with the
+#: cell: the corpus ring's part kept 0.378 mm at 0.5 mm cells (1316 cells), 0.196 at 0.25 (2191)
+MIN_CELL_NEAR_MM, MIN_CELL_MM = 0.25, 0.5
+
+
+def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float) -> tuple[list, float]:
     """Hull vertices of the solid's pieces in an octree of boxes: a full box is kept as it is, a
     piece whose hull stays within the error of it (``error_mm`` where its box meets a region,
-    ``coarse_error_mm`` elsewhere) is kept as its hull, others are split, down to ``min_cell_mm``.
+    ``coarse_error_mm`` elsewhere) is kept as its hull, others are split, down to
+    ``MIN_CELL_NEAR_MM`` where the box meets a region and ``MIN_CELL_MM`` elsewhere.
     A piece is split by its cell's mid-planes in one OpenCascade operation (the splitter), each
     resulting solid going on in the child cell that holds it.
-    Returns the pieces and the largest bulge of a kept hull over its piece (mm)."""
+    Returns the pieces and the largest error of a kept hull (mm): its probed bulge over its piece,
+    or the depth of the piece's surface under it where that is larger (a groove a facet spans)."""
     from ..occ import mesh, topo
 
     out, worst = [], 0.0
@@ -314,12 +319,12 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float,
             out.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]))
             continue
         near = any(np.all(lo <= rhi) and np.all(hi >= rlo) for rlo, rhi in regions)
-        err = error_mm if near else coarse_error_mm
+        err, floor = (error_mm, MIN_CELL_NEAR_MM) if near else (coarse_error_mm, MIN_CELL_MM)
         # the hull of a tessellation half the error fine: it lies at most that much inside the surface
         V, F = mesh.shape_mesh(piece, max(1e-3, err / 2))
         H = hull(V)
-        split = size > 2 * min_cell_mm
-        bulge = bulge_mm([H], MeshQuery(V, F))
+        split = size > 2 * floor
+        bulge = max(bulge_mm([H], MeshQuery(V, F)), depth_mm(H, V, F, err))
         if not split.any() or bulge <= err:
             out.append(H)
             worst = max(worst, bulge)
@@ -341,7 +346,8 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
         parts = build.split_by_planes(piece, planes)
     except OCC_ERRORS:
         parts = None
-    if parts is not None and not _whole(piece, parts):
+    # the splitter's solids must make up the piece (see occ.build.cut_checked for the wrong booleans this catches)
+    if parts is not None and not build.makes_up(piece, [topo.volume_props(q)[0] for q in parts]):
         log.info("the splitter's pieces do not make up the cell's solid; cut with each child box instead")
         parts = None
     if parts is not None:
@@ -355,14 +361,6 @@ def _split_cell(piece, lo: np.ndarray, hi: np.ndarray, split: np.ndarray) -> lis
     return out
 
 
-def _whole(piece, parts) -> bool:
-    """The splitter's solids make up ``piece`` (see :func:`gafd_cad.occ.build.cut_checked` for
-    the wrong booleans this catches)."""
-    from ..occ import build, topo
-
-    return build.makes_up(piece, [topo.volume_props(q)[0] for q in parts])
-
-
 # --------------------------------------------------------------------------- cache
 def cache_dir() -> Path:
     return cache_root() / "pieces"
@@ -373,7 +371,7 @@ def _key(kind: str, solid, extra, *params) -> str:
     h.update(kind.encode())
     h.update(signature(solid).encode())  # the geometry, not its tessellation
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
-    h.update(json.dumps([list(params), FORMAT, __version__, ocp_version()]).encode())
+    h.update(json.dumps([list(params), MIN_CELL_NEAR_MM, MIN_CELL_MM, FORMAT, __version__, ocp_version()]).encode())
     for src in (__file__, hulls.__file__):  # this code: a change to it builds the pieces again
         h.update(Path(src).read_bytes())
     return h.hexdigest()[:32]
