@@ -288,7 +288,7 @@ def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- exact cells
 #: the octree's smallest cell (mm) where a cell meets a region, and elsewhere.  Near the contacts it
 #: bounds the error on a concave edge (a groove, a thread, an imprint's rim), which falls only with the
-#: cell: the corpus ring's part kept 0.378 mm at 0.5 mm cells (1316 cells), 0.196 at 0.25 (2191)
+#: cell: the corpus ring's part kept 0.378 mm at 0.5 mm cells (1316), 0.199 at 0.25 (1746; 2191 with depth_mm)
 MIN_CELL_NEAR_MM, MIN_CELL_MM = 0.25, 0.5
 
 
