@@ -65,39 +65,28 @@ def main(argv=None) -> int:
                           help="the same pick again with the octree's cells 0.5 mm at least near the contacts too "
                                "(the rule before), and the ratio")
     args = ap.parse_args(argv)
-    if args.cell_baseline:
-        from gafd_cad.verify import pieces
-
-        ours = _profile(args)
-        keep, pieces.MIN_CELL_NEAR_MM = pieces.MIN_CELL_NEAR_MM, 0.5
-        try:
-            print("baseline: the octree's cells 0.5 mm at least near the contacts")
-            before = _profile(args)
-        finally:
-            pieces.MIN_CELL_NEAR_MM = keep
-        print(f"pick: {ours:.1f} s against {before:.1f} s with 0.5 mm cells (ratio {ours / before:.2f})")
-        return 0
-    if args.budget_baseline:
-        ours = _profile(args)
-        print("baseline: no contact budget")
-        before = _profile(argparse.Namespace(**{**vars(args), "budget": 0}))
-        print(f"pick: {ours:.1f} s against {before:.1f} s without the contact budget (ratio {ours / before:.2f})")
-        return 0
-    if not args.ledge_baseline:
-        _profile(args)
+    # each baseline: its words, the bench's arguments it changes, and the pieces constant it sets (the rule before)
+    baselines = {"ledge_baseline": ("with the grids refined through ledges", {}, ("CONVERGED", float("inf"))),
+                 "budget_baseline": ("without the contact budget", {"budget": 0}, None),
+                 "cell_baseline": ("with 0.5 mm cells near the contacts too", {}, ("MIN_CELL_NEAR_MM", 0.5))}
+    chosen = [b for name, b in baselines.items() if getattr(args, name)]
+    ours = _profile(args)
+    if not chosen:
         return 0
     from gafd_cad.verify import pieces
 
-    ours = _profile(args)
-    keep, pieces.CONVERGED = pieces.CONVERGED, float("inf")
+    words, changes, rule = chosen[0]
+    keep = getattr(pieces, rule[0]) if rule else None
+    if rule:
+        setattr(pieces, rule[0], rule[1])
     try:
-        print("baseline: grids refined on through ledges")
-        before = _profile(args)
+        print(f"baseline: the same pick {words}")
+        before = _profile(argparse.Namespace(**{**vars(args), **changes}))
     finally:
-        pieces.CONVERGED = keep
-    print(f"{'nominal pick' if args.trial == 0 else f'trial {args.trial}'}: {ours:.1f} s against {before:.1f} s with the "
-          "grids refined through ledges "
-          f"(ratio {ours / before:.2f})")
+        if rule:
+            setattr(pieces, rule[0], keep)
+    which = "nominal pick" if args.trial == 0 else f"trial {args.trial}"
+    print(f"{which}: {ours:.1f} s against {before:.1f} s {words} (ratio {ours / before:.2f})")
     return 0
 
 

@@ -105,12 +105,11 @@ def depth_mm(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float) -> flo
     tri = V[F]
     edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
     n = np.clip(np.ceil(edges / spacing), 1, 16).astype(int)
-    worst = 0.0
+    worst, rows = 0.0, max(1, 2_000_000 // len(eq))  # a chunk's points x facets stays at 16 MB
     for k in np.unique(n):
         i, j = np.triu_indices(k + 1)
         w = np.column_stack([k - j, j - i, i]) / k
         pts = np.einsum("gk,tkd->tgd", w, tri[n == k]).reshape(-1, 3)
-        rows = max(1, 2_000_000 // len(eq))  # a chunk's points x facets stays at 16 MB
         for s0 in range(0, len(pts), rows):
             q = pts[s0:s0 + rows]
             worst = max(worst, float((-(q @ eq[:, :3].T + eq[:, 3])).min(axis=1).max(initial=0.0)))
