@@ -7,11 +7,14 @@ For each rule, in one process: how many cells, their error (the octree's own mea
 bulge, and the depth of the piece's tessellation under each hull where that is larger) and the
 seconds to build them (no cache; ratio: over the first row's), at the stage's 0.2 mm:
 
-- now: cells down to 0.25 mm near the contacts (``pieces.MIN_CELL_NEAR_MM``), with the depth probe;
+- now: cells down to 0.25 mm near the contacts (``pieces.MIN_CELL_NEAR_MM``), with the depth probe,
+  each kept hull's facets sunk onto the concavities they span (``hulls.sink``);
+- not sunk: the hulls as they are (``pieces.SINK_TOL_MM`` infinite): the same cells and error, so
+  the row's time is the sinking's cost;
 - 0.5 mm cells: the floor before;
 - no depth probe: the hull facets' centres, edge midpoints and vertices only, which miss a groove
-  that one long facet spans (its error then reads less than it is);
-- before both.
+  that one long facet spans (its error then reads less than it is), and nothing to sink;
+- before all.
 
 The error of the rules without the depth probe is their own measure, so it can read low: the
 grooved rod's one cell reads 0 with every groove filled.
@@ -25,13 +28,15 @@ import time
 from pathlib import Path
 
 
-def _cells(solid, regions, error_mm: float, near_mm: float, depth: bool) -> tuple[int, float, float]:
+def _cells(solid, regions, error_mm: float, near_mm: float, depth: bool, sunk: bool) -> tuple[int, float, float]:
     from gafd_cad.verify import pieces
 
-    keep = pieces.MIN_CELL_NEAR_MM, pieces.depth_mm
+    keep = pieces.MIN_CELL_NEAR_MM, pieces.facet_depths, pieces.SINK_TOL_MM
     pieces.MIN_CELL_NEAR_MM = near_mm
-    if not depth:
-        pieces.depth_mm = lambda *a: 0.0
+    if not depth:  # no depth under any facet: none is sunk either
+        pieces.facet_depths = lambda *a: (lambda eq, deep: (eq, 0.0 * deep))(*keep[1](*a))
+    if not sunk:
+        pieces.SINK_TOL_MM = float("inf")
     try:
         t = time.perf_counter()
         n, worst = 0, 0.0
@@ -40,7 +45,7 @@ def _cells(solid, regions, error_mm: float, near_mm: float, depth: bool) -> tupl
             n, worst = n + len(cells), max(worst, e)
         return n, worst, time.perf_counter() - t
     finally:
-        pieces.MIN_CELL_NEAR_MM, pieces.depth_mm = keep
+        pieces.MIN_CELL_NEAR_MM, pieces.facet_depths, pieces.SINK_TOL_MM = keep
 
 
 def main(argv=None) -> int:
@@ -67,11 +72,11 @@ def main(argv=None) -> int:
 
         inp = from_folder(args.out)
         solid, regions = inp.part_solid, collision.regions(inp, (2 * inp.position_error_mm, 5.0))
-    rows = [("now", 0.25, True), ("0.5 mm cells", 0.5, True), ("no depth probe", 0.25, False),
-            ("before both", 0.5, False)]
+    rows = [("now", 0.25, True, True), ("not sunk", 0.25, True, False), ("0.5 mm cells", 0.5, True, True),
+            ("no depth probe", 0.25, False, False), ("before all", 0.5, False, False)]
     first = None
-    for name, near, depth in rows:
-        n, err, secs = _cells(solid, regions, args.error, near, depth)
+    for name, near, depth, sunk in rows:
+        n, err, secs = _cells(solid, regions, args.error, near, depth, sunk)
         first = first or secs
         print(f"{name:15s} {n:6d} cells, error {err:.3f} mm, {secs:6.1f} s (ratio {secs / first:.2f})", flush=True)
     return 0

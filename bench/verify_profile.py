@@ -9,6 +9,7 @@ the nominal pick with MuJoCo's own timers (collision against the rest of the ste
     python bench/verify_profile.py OUT --trial 27 --budget-baseline  # that pick with and without the contact budget
     python bench/verify_profile.py OUT --cell-baseline   # the part's cells to 0.25 mm near the contacts, and 0.5 mm
     python bench/verify_profile.py OUT --trial 14 --budget 0 --noslip 0  # MuJoCo's noslip pass off
+    python bench/verify_profile.py OUT --finger-cells --sink-baseline  # the cells' hulls sunk or not
 
 ``--finger-cells`` builds each finger (tips included) as the octree's exact cells within 0.2 mm
 near the tips (``SimSettings(tips_as="cells")``, with MuJoCo's native CCD), the alternative to a
@@ -32,7 +33,9 @@ the ratio of the two picks' times.
 
 ``--cell-baseline`` profiles the pick a second time with the octree's cells no smaller than
 0.5 mm near the contacts too (``pieces.MIN_CELL_NEAR_MM``, the rule before 0.25 mm; the cache key
-holds it), and prints the ratio.  ``--noslip N`` sets MuJoCo's noslip iterations (the stage's 3).
+holds it), and prints the ratio.  ``--sink-baseline`` does the same with the cells' hulls as they
+are (``pieces.SINK_TOL_MM`` infinite: no facet sunk onto the concavity it spans, the rule before;
+the cache key holds it).  ``--noslip N`` sets MuJoCo's noslip iterations (the stage's 3).
 """
 
 from __future__ import annotations
@@ -64,11 +67,15 @@ def main(argv=None) -> int:
     baseline.add_argument("--cell-baseline", action="store_true",
                           help="the same pick again with the octree's cells 0.5 mm at least near the contacts too "
                                "(the rule before), and the ratio")
+    baseline.add_argument("--sink-baseline", action="store_true",
+                          help="the same pick again with the cells' hulls as they are, not sunk onto the concavities "
+                               "they span (the rule before), and the ratio")
     args = ap.parse_args(argv)
     # each baseline: its words, the bench's arguments it changes, and the pieces constant it sets (the rule before)
     baselines = {"ledge_baseline": ("with the grids refined through ledges", {}, ("CONVERGED", float("inf"))),
                  "budget_baseline": ("without the contact budget", {"budget": 0}, None),
-                 "cell_baseline": ("with 0.5 mm cells near the contacts too", {}, ("MIN_CELL_NEAR_MM", 0.5))}
+                 "cell_baseline": ("with 0.5 mm cells near the contacts too", {}, ("MIN_CELL_NEAR_MM", 0.5)),
+                 "sink_baseline": ("with the cells' hulls not sunk", {}, ("SINK_TOL_MM", float("inf")))}
     chosen = [b for name, b in baselines.items() if getattr(args, name)]
     ours = _profile(args)
     if not chosen:
@@ -117,6 +124,9 @@ def _profile(args) -> float:
     force = max(inp.grip_force_min_n, inp.payload_force_n)
     m = scene.build(inp, part, fingers, s, force).model()
     pick = trial.Pick(m, trial.PickSpec.of(inp), s, force)
+    from gafd_cad.verify import overlap
+
+    print("overlap at the designed contacts (mm): " + ", ".join(f"{k} {v:.3f}" for k, v in overlap.at_contacts(pick).items()))
     counting = _Counting(mujoco, m) if args.contacts else None
     if counting:
         pick.mj = counting  # the pick steps through it

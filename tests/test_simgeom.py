@@ -98,14 +98,18 @@ def test_a_ledge_the_grid_cannot_resolve_does_not_refine_the_field_past_a_step_s
     assert curved.error_mm <= 0.01 and curved.spacing_mm < 1.0, (curved.error_mm, curved.spacing_mm)
 
 
-def _threaded_rod():
-    """A rod of radius 3 with six V-grooves 0.6 mm deep (a thread without its helix): the hull of
-    the whole rod is the plain cylinder, whose long facets span every groove."""
+def _rod_profile() -> list:
+    """The (r, z) outline of :func:`_threaded_rod`: radius 3, six V-grooves 0.6 mm deep."""
     pts = [(0, 0), (3.0, 0)]
     for k in range(6):
         pts += [(3.0, k + 0.1), (2.4, k + 0.5), (3.0, k + 0.9)]
-    pts += [(3.0, 6.0), (0, 6.0)]
-    return cq.Workplane("XZ").polyline(pts).close().revolve(360, (0, 0, 0), (0, 1, 0)).val().wrapped
+    return pts + [(3.0, 6.0), (0, 6.0)]
+
+
+def _threaded_rod():
+    """A rod of radius 3 with six V-grooves 0.6 mm deep (a thread without its helix): the hull of
+    the whole rod is the plain cylinder, whose long facets span every groove."""
+    return cq.Workplane("XZ").polyline(_rod_profile()).close().revolve(360, (0, 0, 0), (0, 1, 0)).val().wrapped
 
 
 def test_the_cells_leave_a_groove_open_and_reach_their_error_near_the_contacts(monkeypatch):
@@ -130,7 +134,56 @@ def test_the_cells_leave_a_groove_open_and_reach_their_error_near_the_contacts(m
         eq = ConvexHull(P).equations
         inside = np.all(probes @ eq[:, :3].T + eq[:, 3] <= 1e-9, axis=1)
         assert not inside.any(), probes[inside]
-    assert sum(ConvexHull(P).volume for P in cells) == pytest.approx(topo.volume_props(rod)[0], rel=0.02)
+    # within the rod (sunk onto its roots: see the nut's test below), 2.9 % of it given up
+    assert 0.95 <= sum(ConvexHull(P).volume for P in cells) / topo.volume_props(rod)[0] <= 1.0 + 1e-6
     monkeypatch.setattr(pieces, "MIN_CELL_NEAR_MM", 0.5)
     _, coarse = pieces.octree_pieces(rod, regions, 0.2, 2.0)
     assert coarse > 0.2, coarse  # the floor, not the error, stops the split at 0.5 mm
+
+
+def test_the_cells_of_a_threaded_rod_and_of_its_nut_nest(monkeypatch):
+    """An imprint and the part it was cut from conform with no clearance.  Each body's cells are
+    hulls, and a hull fills the concavities of its piece: the nut's bore (concave all round) and
+    the rod's thread roots.  Each filled concavity is the other body's material, so the two
+    bodies' cells overlapped there, and in a pick the fingers stopped short: the corpus ring's
+    by 1.19 mm.  A kept hull's facets are now sunk onto the concavities they span: the cells lie
+    within their solid to the tessellation's chord (half the error), and the two bodies nest."""
+    import shapely
+    from scipy.spatial import ConvexHull
+
+    from gafd_cad.occ import topo
+    from gafd_cad.verify import pieces
+
+    rod = _threaded_rod()
+    nut = build.cut(cq.Workplane("XY").circle(4.0).extrude(6.0).val().wrapped, rod)
+    outline = {"rod": shapely.Polygon(_rod_profile()),
+               "nut": shapely.Polygon(_rod_profile()[1:-1] + [(4.0, 6.0), (4.0, 0.0)])}
+    rng = np.random.default_rng(0)
+
+    def reach(cells, name):
+        """How far the cells' hulls reach out of their solid (mm): probes on every hull facet,
+        their distance to the solid's outline in the (r, z) plane."""
+        X = []
+        for P in cells:
+            tri = P[ConvexHull(P).simplices]
+            w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(tri), 20))
+            X += [np.einsum("tkj,tjd->tkd", w, tri).reshape(-1, 3), P]
+        X = np.vstack(X)
+        rz = np.column_stack([np.hypot(X[:, 0], X[:, 1]), X[:, 2]])
+        return float(shapely.distance(outline[name], shapely.points(rz)).max())
+
+    def cells(solid):
+        lo, hi = (np.asarray(b) for b in topo.bbox(solid))
+        return pieces.octree_pieces(solid, [(lo - 1.0, hi + 1.0)], 0.2, 2.0)
+
+    for name, solid in (("rod", rod), ("nut", nut)):
+        got, err = cells(solid)
+        assert 0 < err <= 0.2, (name, err)
+        assert reach(got, name) <= 0.1 + 1e-3, name  # the chord of a tessellation at err / 2 (0.084, 0.064 mm)
+        # what sinking gives up: on average less than half the error over the whole surface
+        # (the rod 2.9 % of its volume, the nut 10.0 %: its bore is concave all round)
+        vol = topo.volume_props(solid)[0]
+        lost = 1 - sum(ConvexHull(P).volume for P in got) / vol
+        assert 0 <= lost <= 0.1 * topo.area(solid) / vol, (name, lost)
+    monkeypatch.setattr(pieces, "SINK_TOL_MM", float("inf"))  # the hulls as they were
+    assert reach(cells(nut)[0], "nut") > 0.12  # 0.170 mm: the bore's hulls fill it

@@ -93,24 +93,64 @@ def dense_bulge_mm(solid, cells) -> float:
     return bulge_mm(cells, MeshQuery(V, F), samples=40)
 
 
-def depth_mm(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float) -> float:
-    """How deep the piece's tessellation (V, F) lies under the surface of the hull of ``P`` at its
-    deepest (mm), probed on a grid over every triangle no coarser than ``spacing`` (at most 16
-    steps an edge): a concavity the hull fills.  It catches a groove that the probes of
-    :func:`bulge_mm` (facets' centres and edge midpoints) miss where a hull facet spans it."""
+def facet_depths(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float):
+    """How deep the piece's tessellation (V, F) lies under each facet of the hull of ``P`` (mm),
+    probed on a grid over every triangle no coarser than ``spacing`` (at most 16 steps an edge),
+    each probe counted under the facet nearest it: a concavity the hull fills, which the probes of
+    :func:`bulge_mm` (facets' centres and edge midpoints) miss where a hull facet spans it.
+    Returns the hull's facet equations (n . x + c <= 0 inside, |n| = 1) and the depth under each."""
     try:
-        eq = ConvexHull(P).equations  # n . x + c <= 0 inside, |n| = 1
+        eq = ConvexHull(P).equations
     except (QhullError, ValueError):
-        return 0.0
+        return np.zeros((0, 4)), np.zeros(0)
     tri = V[F]
     edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
     n = np.clip(np.ceil(edges / spacing), 1, 16).astype(int)
-    worst, rows = 0.0, max(1, 2_000_000 // len(eq))  # a chunk's points x facets stays at 16 MB
+    deep, rows = np.zeros(len(eq)), max(1, 2_000_000 // len(eq))  # a chunk's points x facets stays at 16 MB
     for k in np.unique(n):
         i, j = np.triu_indices(k + 1)
         w = np.column_stack([k - j, j - i, i]) / k
         pts = np.einsum("gk,tkd->tgd", w, tri[n == k]).reshape(-1, 3)
         for s0 in range(0, len(pts), rows):
-            q = pts[s0:s0 + rows]
-            worst = max(worst, float((-(q @ eq[:, :3].T + eq[:, 3])).min(axis=1).max(initial=0.0)))
-    return worst
+            D = -(pts[s0:s0 + rows] @ eq[:, :3].T + eq[:, 3])  # depth under each facet's plane
+            near = D.argmin(axis=1)
+            np.maximum.at(deep, near, D[np.arange(len(D)), near])
+    return eq, deep
+
+
+def depth_mm(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float) -> float:
+    """The deepest the piece's tessellation lies under the hull of ``P`` (mm): :func:`facet_depths`."""
+    return float(facet_depths(P, V, F, spacing)[1].max(initial=0.0))
+
+
+#: a facet whose piece lies less than this under it (mm) stays where it is: the tessellation's own noise
+SINK_TOL_MM = 1e-4
+
+
+def sink(P: np.ndarray, eq: np.ndarray, deep: np.ndarray) -> np.ndarray | None:
+    """The hull of ``P`` (its facets ``eq``) with each facet moved in by the depth of the piece under it
+    (:func:`facet_depths`): where the hull spans a concavity, its facet down to the concavity's
+    deepest probe, so the hull no longer fills it and lies within the piece there (the
+    material beside the concavity, no more than that depth, is given up instead).  Two bodies
+    whose surfaces conform with no clearance (an imprint and the part it was cut from) then nest,
+    where two hulls each filling the other's concavities would overlap.  The new hull's
+    vertices, or None where nothing is left."""
+    from scipy.optimize import linprog
+    from scipy.spatial import HalfspaceIntersection
+
+    moved = eq.copy()
+    moved[:, 3] += np.where(deep > SINK_TOL_MM, deep, 0.0)
+    # an interior point: the hull's vertices' mean where it is still inside (mostly), else the
+    # centre of the largest ball inside (|n| = 1): max r, n . x + r <= -c
+    x = P.mean(axis=0)
+    if not np.all(moved[:, :3] @ x + moved[:, 3] < -1e-6):
+        res = linprog([0, 0, 0, -1], A_ub=np.column_stack([moved[:, :3], np.ones(len(moved))]), b_ub=-moved[:, 3],
+                      bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+        if res.status != 0 or res.x[3] < 1e-6:
+            return None
+        x = res.x[:3]
+    try:
+        Q = hull(HalfspaceIntersection(moved, x).intersections)
+    except (QhullError, ValueError):
+        return None
+    return Q if len(Q) >= 4 else None

@@ -9,7 +9,8 @@ is a cavity, and so is a hollow part, and their hulls would fill it.  So:
   cut along its arc, may: the material a ray meets before the part is left out), or exact cells;
 - the rest of a finger, and the part where the hand comes (its contact regions), become exact
   convex cells: an octree of boxes intersected with the solid by OpenCascade, a piece kept whole
-  where its hull stays within the error of it, split otherwise (CoACD's pieces only to compare).
+  where its hull stays within the error of it (its facets then sunk onto the concavities they
+  span, so an imprint's cells and its part's nest), split otherwise (CoACD's only to compare).
 
 Every error is measured, not assumed.  Results are cached by content hash (XDG cache folder).
 """
@@ -32,11 +33,11 @@ from .. import __version__
 from ..meshquery import MeshQuery
 from .fingerprint import cache_root, ocp_version, signature
 from . import hulls
-from .hulls import bulge_mm, clip_outside, dense_bulge_mm, depth_mm, hull
+from .hulls import SINK_TOL_MM, bulge_mm, clip_outside, dense_bulge_mm, facet_depths, hull, sink
 
 log = logging.getLogger(__name__)
 
-FORMAT = 3  # bump when the pieces for the same inputs change
+FORMAT = 4  # bump when the pieces for the same inputs change
 #: how a scene may give a fingertip (SimSettings.tips_as once resolved: its "auto" is not one)
 TIPS_AS = ("hfield", "cells", "columns")
 
@@ -114,8 +115,7 @@ def finger_body(name: str, solid, tips, plate, error_mm: float, coarse_error_mm:
 
 
 def _overlaps(P: np.ndarray, box) -> bool:
-    lo, hi = box
-    return bool(np.all(P.max(axis=0) >= lo) and np.all(P.min(axis=0) <= hi))
+    return bool(np.all(P.max(axis=0) >= box[0]) and np.all(P.min(axis=0) <= box[1]))
 
 
 def tip_hfield(solid, tip, error_mm: float) -> HField:
@@ -287,20 +287,20 @@ def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
 
 # --------------------------------------------------------------------------- exact cells
 #: the octree's smallest cell (mm) where a cell meets a region, and elsewhere.  Near the contacts it
-#: bounds the error on a concave edge (a groove, a thread, an imprint's rim), which falls only with the
-#: cell: the corpus ring's part kept 0.378 mm at 0.5 mm cells (1316), 0.199 at 0.25 (1746; 2191 with depth_mm)
+#: bound the error on a concave edge (a groove, a thread's root), which falls only with the cell (bench/part_cells.py)
 MIN_CELL_NEAR_MM, MIN_CELL_MM = 0.25, 0.5
 
 
 def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float) -> tuple[list, float]:
     """Hull vertices of the solid's pieces in an octree of boxes: a full box is kept as it is, a
     piece whose hull stays within the error of it (``error_mm`` where its box meets a region,
-    ``coarse_error_mm`` elsewhere) is kept as its hull, others are split, down to
+    ``coarse_error_mm`` elsewhere) is kept as its hull with each facet sunk onto the concavity
+    it spans (:func:`hulls.sink`: within the piece, so conforming bodies nest), others split, down to
     ``MIN_CELL_NEAR_MM`` where the box meets a region and ``MIN_CELL_MM`` elsewhere.
     A piece is split by its cell's mid-planes in one OpenCascade operation (the splitter), each
     resulting solid going on in the child cell that holds it.
-    Returns the pieces and the largest error of a kept hull (mm): its probed bulge over its piece,
-    or the depth of the piece's surface under it where that is larger (a groove a facet spans)."""
+    Returns the pieces and the largest error of a kept hull (mm): the probed bulge of its hull over
+    its piece, or the depth of the piece under it (a groove a facet spans; what sinking gives up)."""
     from ..occ import mesh, topo
 
     out, worst = [], 0.0
@@ -324,9 +324,11 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float) -> tu
         V, F = mesh.shape_mesh(piece, max(1e-3, err / 2))
         H = hull(V)
         split = size > 2 * floor
-        bulge = max(bulge_mm([H], MeshQuery(V, F)), depth_mm(H, V, F, err))
-        if not split.any() or bulge <= err:
-            out.append(H)
+        eq, deep = facet_depths(H, V, F, err)
+        bulge = max(bulge_mm([H], MeshQuery(V, F)), float(deep.max(initial=0.0)))
+        if not split.any() or bulge <= err:  # kept: its facets sunk onto the concavities they span
+            H = sink(H, eq, deep) if deep.max(initial=0.0) > SINK_TOL_MM else H
+            out += [] if H is None else [H]
             worst = max(worst, bulge)
             continue
         # halve the longest side (and any side within a factor 1.5 of it)
@@ -371,7 +373,7 @@ def _key(kind: str, solid, extra, *params) -> str:
     h.update(kind.encode())
     h.update(signature(solid).encode())  # the geometry, not its tessellation
     h.update(repr([(np.round(np.asarray(b, float), 6).tolist(), s) for b, s in extra]).encode())
-    h.update(json.dumps([list(params), MIN_CELL_NEAR_MM, MIN_CELL_MM, FORMAT, __version__, ocp_version()]).encode())
+    h.update(json.dumps([list(params), MIN_CELL_NEAR_MM, MIN_CELL_MM, SINK_TOL_MM, FORMAT, __version__, ocp_version()]).encode())
     for src in (__file__, hulls.__file__):  # this code: a change to it builds the pieces again
         h.update(Path(src).read_bytes())
     return h.hexdigest()[:32]
