@@ -118,11 +118,6 @@ def facet_depths(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float):
     return eq, deep
 
 
-def depth_mm(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float) -> float:
-    """The deepest the piece's tessellation lies under the hull of ``P`` (mm): :func:`facet_depths`."""
-    return float(facet_depths(P, V, F, spacing)[1].max(initial=0.0))
-
-
 #: a facet whose piece lies less than this under it (mm) stays where it is: the tessellation's own noise
 SINK_TOL_MM = 1e-4
 

@@ -287,7 +287,7 @@ def _coacd(V: np.ndarray, F: np.ndarray, threshold: float) -> list[np.ndarray]:
 
 # --------------------------------------------------------------------------- exact cells
 #: the octree's smallest cell (mm) where a cell meets a region, and elsewhere.  Near the contacts it
-#: bound the error on a concave edge (a groove, a thread's root), which falls only with the cell (bench/part_cells.py)
+#: bounds the error on a concave edge (a groove, a thread's root), which falls only with the cell (bench/part_cells.py)
 MIN_CELL_NEAR_MM, MIN_CELL_MM = 0.25, 0.5
 
 
