@@ -103,7 +103,7 @@ def _profile(args) -> float:
     import mujoco
     import numpy as np
 
-    from gafd_cad.verify import scene, trial
+    from gafd_cad.verify import overlap, scene, trial
     from gafd_cad.verify.inputs import from_folder
     from gafd_cad.verify.stage import GROOVE_PART_FINER, VerifyOptions, _errors, geometry
 
@@ -124,8 +124,6 @@ def _profile(args) -> float:
     force = max(inp.grip_force_min_n, inp.payload_force_n)
     m = scene.build(inp, part, fingers, s, force).model()
     pick = trial.Pick(m, trial.PickSpec.of(inp), s, force)
-    from gafd_cad.verify import overlap
-
     print("overlap at the designed contacts (mm): " + ", ".join(f"{k} {v:.3f}" for k, v in overlap.at_contacts(pick).items()))
     counting = _Counting(mujoco, m) if args.contacts else None
     if counting:
