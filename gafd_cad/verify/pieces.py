@@ -325,14 +325,14 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float) -> tu
         H = hull(V)
         split = size > 2 * floor
         eq, deep = facet_depths(H, V, F, err)
-        bulge = max(bulge_mm([H], MeshQuery(V, F)), float(deep.max(initial=0.0)))
+        depth = float(deep.max(initial=0.0))
+        bulge = max(bulge_mm([H], MeshQuery(V, F)), depth)
         if not split.any() or bulge <= err:  # kept: its facets sunk onto the concavities they span
-            H = sink(H, eq, deep) if deep.max(initial=0.0) > SINK_TOL_MM else H
+            H = sink(H, eq, deep) if depth > SINK_TOL_MM else H
             out += [] if H is None else [H]
             worst = max(worst, bulge)
             continue
-        # halve the longest side (and any side within a factor 1.5 of it)
-        split &= size >= size.max() / 1.5
+        split &= size >= size.max() / 1.5  # halve the longest side (and any side within a factor 1.5 of it)
         stack += _split_cell(piece, lo, hi, split)
     return out, worst
 
