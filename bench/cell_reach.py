@@ -33,15 +33,16 @@ def main(argv=None) -> int:
     from gafd_cad.occ import mesh
     from gafd_cad.verify import pieces
     from gafd_cad.verify.inputs import from_folder
-    from gafd_cad.verify.stage import GROOVE_PART_FINER, geometry
+    from gafd_cad.verify.scene import SimSettings
+    from gafd_cad.verify.stage import VerifyOptions, stage_geometry
 
     if args.not_sunk:
         pieces.SINK_TOL_MM = float("inf")
     e = 0.2
     inp = from_folder(args.out)
     t = time.perf_counter()
-    part, fingers = geometry(inp, e, 2.5 * e, (2 * inp.position_error_mm, 5.0), tips_as="cells",
-                             part_error_mm=e / (GROOVE_PART_FINER if inp.grooved else 1))
+    opts = VerifyOptions(error_mm=e, coarse_error_mm=2.5 * e, settings=SimSettings(tips_as="cells"))
+    part, fingers = stage_geometry(inp, opts.resolved(inp.grooved))
     print(f"{'not sunk' if args.not_sunk else 'sunk'}: geometry {time.perf_counter() - t:.1f} s; part "
           f"{len(part.pieces)} cells, " + ", ".join(f"{f.name} {len(f.pieces)}" for f in fingers), flush=True)
     contacts = np.asarray(inp.contacts_C)

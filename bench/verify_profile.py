@@ -105,14 +105,14 @@ def _profile(args) -> float:
 
     from gafd_cad.verify import overlap, scene, trial
     from gafd_cad.verify.inputs import from_folder
-    from gafd_cad.verify.stage import GROOVE_PART_FINER, VerifyOptions, _errors, geometry
+    from gafd_cad.verify.stage import VerifyOptions, _errors, stage_geometry
 
     inp = from_folder(args.out)
     tips_as = "cells" if args.finger_cells else "hfield"
     t = time.perf_counter()
     e = args.error
-    part, fingers = geometry(inp, e, 2.5 * e, (2 * inp.position_error_mm, 5.0), tips_as=tips_as,
-                             part_error_mm=e / (GROOVE_PART_FINER if inp.grooved else 1))
+    opts = VerifyOptions(error_mm=e, coarse_error_mm=2.5 * e, settings=scene.SimSettings(tips_as=tips_as))
+    part, fingers = stage_geometry(inp, opts.resolved(inp.grooved))
     print(f"geometry {time.perf_counter() - t:.1f} s: part {len(part.pieces)} pieces; fingers "
           + ", ".join(f"{f.name} {len(f.pieces)} pieces, height fields {[h.heights.shape for h in f.hfields]} at "
                       f"{[round(h.spacing_mm, 3) for h in f.hfields]} mm" for f in fingers))

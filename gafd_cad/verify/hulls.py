@@ -122,19 +122,19 @@ def facet_depths(P: np.ndarray, V: np.ndarray, F: np.ndarray, spacing: float):
 SINK_TOL_MM = 1e-4
 
 
-def sink(P: np.ndarray, eq: np.ndarray, deep: np.ndarray) -> np.ndarray | None:
+def sink(P: np.ndarray, eq: np.ndarray, deep: np.ndarray, tol: float = SINK_TOL_MM) -> np.ndarray | None:
     """The hull of ``P`` (its facets ``eq``) with each facet moved in by the depth of the piece under it
     (:func:`facet_depths`): where the hull spans a concavity, its facet down to the concavity's
     deepest probe, so the hull no longer fills it and lies within the piece there (the
     material beside the concavity, no more than that depth, is given up instead).  Two bodies
     whose surfaces conform with no clearance (an imprint and the part it was cut from) then nest,
     where two hulls each filling the other's concavities would overlap.  The new hull's
-    vertices, or None where nothing is left."""
+    vertices, or None where nothing is left.  A facet less than ``tol`` (mm) above the piece stays."""
     from scipy.optimize import linprog
     from scipy.spatial import HalfspaceIntersection
 
     moved = eq.copy()
-    moved[:, 3] += np.where(deep > SINK_TOL_MM, deep, 0.0)
+    moved[:, 3] += np.where(deep > tol, deep, 0.0)
     # an interior point: the hull's vertices' mean where it is still inside (mostly), else the
     # centre of the largest ball inside (|n| = 1): max r, n . x + r <= -c
     x = P.mean(axis=0)

@@ -328,7 +328,7 @@ def octree_pieces(solid, regions, error_mm: float, coarse_error_mm: float) -> tu
         depth = float(deep.max(initial=0.0))
         bulge = max(bulge_mm([H], MeshQuery(V, F)), depth)
         if not split.any() or bulge <= err:  # kept: its facets sunk onto the concavities they span
-            H = sink(H, eq, deep) if depth > SINK_TOL_MM else H
+            H = sink(H, eq, deep, SINK_TOL_MM) if depth > SINK_TOL_MM else H
             out += [] if H is None else [H]
             worst = max(worst, bulge)
             continue

@@ -290,6 +290,13 @@ def _overflow(r) -> int | None:
     return None if r is None else r[1] if isinstance(r, tuple) else r.overflow
 
 
+def stage_geometry(inp: SimInputs, opts: VerifyOptions, step=None, finer: float = 1):
+    """The collision bodies (part, fingers) the stage builds for ``opts`` (resolved: see
+    :meth:`VerifyOptions.resolved`), each error ``finer`` times finer (2: the refine pass)."""
+    return geometry(inp, opts.error_mm / finer, opts.coarse_error_mm / finer, (_error_mm(opts, inp), opts.pose_error_deg),
+                    step, tips_as=opts.settings.tips_as, part_error_mm=opts.part_error_mm / finer)
+
+
 def _scene(inp, opts, force, spec, step, scene=None):
     """The scene (a given ``scene`` as it is, else built from the collision bodies), the bodies, and
     each finger's geometry's overlap with the part's at the contacts (mm); the model compiled once
@@ -297,8 +304,7 @@ def _scene(inp, opts, force, spec, step, scene=None):
     from .overlap import at_contacts
 
     if scene is None:
-        part, fingers = geometry(inp, opts.error_mm, opts.coarse_error_mm, (_error_mm(opts, inp), opts.pose_error_deg),
-                                 step, tips_as=opts.settings.tips_as, part_error_mm=opts.part_error_mm)
+        part, fingers = stage_geometry(inp, opts, step)
         sc, bodies = build(inp, part, fingers, opts.settings, force), [part] + fingers
     else:
         sc, bodies = scene, []
@@ -316,9 +322,7 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     MuJoCo wants at 2 timesteps at least): the same model, integrated twice finer."""
     s, t0 = opts.settings, time.perf_counter()
     if base is None:
-        part, fingers = geometry(inp, opts.error_mm / 2, opts.coarse_error_mm / 2,
-                                 (_error_mm(opts, inp), opts.pose_error_deg), step, tips_as=s.tips_as,
-                                 part_error_mm=opts.part_error_mm / 2)
+        part, fingers = stage_geometry(inp, opts, step, finer=2)
     else:
         (part, fingers), s = base, replace(s, timestep_s=s.timestep_s / 2, solref=(s.solref[0] / 2, s.solref[1]))
     sc = build(inp, part, fingers, s, force)
@@ -389,4 +393,4 @@ def _frame(sc, spec, settings, force) -> bytes | None:
         return None
 
 
-__all__ = ["VerifyOptions", "Verification", "verify", "geometry", "asdict", "replace"]
+__all__ = ["VerifyOptions", "Verification", "verify", "geometry", "stage_geometry", "asdict", "replace"]
