@@ -9,7 +9,8 @@ cannot hold a wall across it: the wall of a pocket that wraps a part's end becom
 should hold the part frictionless (lift it, and take a pull of several weights in every direction
 before it moves 1 mm), a force-closed one should not.
 
-    python bench/form_margins.py [--grip-force 20] [--mu 0] [--keep DIR] [--runs force,form] [--timeout 900] [PART ...]
+    python bench/form_margins.py [--grip-force 20] [--mu 0] [--keep DIR] [--runs force,form] [--modes design,hfield,cells]
+                                 [--timeout 900] [PART ...]
 """
 
 from __future__ import annotations
@@ -84,6 +85,9 @@ def main(argv=None) -> int:
     ap.add_argument("--keep", type=Path, help="keep the design folders here (and reuse the ones already there)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--runs", default=",".join(DEFAULT_RUNS), help="of force, form, envelope")
+    ap.add_argument("--modes", default="design,hfield,cells",
+                    help="of design (the design's friction, height fields), hfield and cells (--mu, height fields or "
+                         "exact cells)")
     ap.add_argument("-o", "--out", type=Path, default=ROOT / "bench" / "results" / "form_margins.md")
     a = ap.parse_args(argv)
     rows = []
@@ -100,13 +104,15 @@ def main(argv=None) -> int:
                     m = rep["design"]["metrics"]
                     row.update(closure=m["closure"], lp=m.get("form_closure_margin"),
                                volume=m["finger_volume_mm3"], weight_n=rep["part"]["mass_g"] * 9.81e-3)
+                    chosen = [m for key, m in zip(("design", "hfield", "cells"), MODES) if key in a.modes.split(",")]
                     row["modes"] = [dict(mode=label, **margins(out, a.grip_force, a.mu if mu is not None else None, tips))
-                                    for label, mu, tips in MODES]
+                                    for label, mu, tips in chosen]
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     cmd = "python bench/form_margins.py" + (f" --mu {a.mu:g}" if a.mu else "") + \
         (f" --grip-force {a.grip_force:g}" if a.grip_force != 20 else "") + \
-        (f" --runs {a.runs}" if a.runs != ",".join(DEFAULT_RUNS) else "") + (" " + " ".join(a.parts) if a.parts else "")
+        (f" --runs {a.runs}" if a.runs != ",".join(DEFAULT_RUNS) else "") + \
+        (f" --modes {a.modes}" if a.modes != "design,hfield,cells" else "") + (" " + " ".join(a.parts) if a.parts else "")
     lines = [f"`{cmd}`: the nominal pick and the break-away margins at the nominal pose, grip {a.grip_force:g} N, in "
              "multiples of the part's weight (force: the pull before the part moves 1 mm in the hand; torque: over "
              "weight x L; 0 where the nominal pick did not hold the part); with the design's friction, then "
