@@ -74,6 +74,38 @@ def test_the_pocket_closes_with_lips_over_its_open_side():
     assert not formclosure.is_form_closure(wrenches(held + lips))
 
 
+def _countersunk_head(sides: int | None):
+    """Points on a countersunk head's 45 deg cone (radius 3 + z, z in 0..3) and on its flat top,
+    over two opposite 120 deg arcs (the two fingers), with inward normals; ``sides``: the cone as a
+    pyramid of that many flat facets (a tessellation's), None: the exact cone."""
+    P, N = [], []
+    for centre in (0.0, np.pi):
+        for th in centre + np.radians(np.linspace(-60, 60, 13)):
+            for z in (0.5, 1.5, 2.5):
+                t = th if sides is None else (np.floor(th / (2 * np.pi / sides)) + 0.5) * 2 * np.pi / sides
+                r = (3 + z) / (np.cos(th - t))  # on the facet's plane (its apothem 3 + z) where it is flat
+                P.append([r * np.cos(th), r * np.sin(th), z])
+                N.append(-np.array([np.cos(t), np.sin(t), -1.0]) / np.sqrt(2))
+            P.append([5.5 * np.cos(th), 5.5 * np.sin(th), 3.0])
+            N.append([0.0, 0.0, -1.0])
+    return np.array(P), np.array(N)
+
+
+def test_a_cone_turns_in_its_imprint_and_a_faceted_one_does_not():
+    """A countersunk head held on its cone and its top (the M6's force-closure fingers, see
+    bench/closure_twist.py): the exact cone is free to turn about its axis, so no form closure;
+    its tessellation's facets lock that turn, and the LP then says form closure."""
+    P, N = _countersunk_head(None)
+    W = formclosure.frictionless_wrenches(P, N, np.array([0.0, 0.0, 4.0]), 6.0)
+    assert formclosure.margin(W) == 0.0
+    turn = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # about z: tangent at every point
+    assert np.abs(W @ turn).max() < 1e-12
+    P, N = _countersunk_head(24)
+    W = formclosure.frictionless_wrenches(P, N, np.array([0.0, 0.0, 4.0]), 6.0)
+    assert formclosure.margin(W) > 0.0
+    assert np.abs(W @ turn).max() > 0.05
+
+
 def test_fewer_than_seven_contacts_or_a_flat_set_never_close():
     P, N = face(0, 1, 2)
     assert formclosure.margin(formclosure.frictionless_wrenches(P[:6], N[:6], np.zeros(3), L)) == 0.0
