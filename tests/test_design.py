@@ -248,3 +248,19 @@ def test_payload_failure_is_a_clear_error(tmp_path):
                 "rubber", "--safety-factor", "2000")
     one_line_error(r, 8, "cannot hold the part", tmp_path / "o")
     assert not (tmp_path / "o").exists()
+
+
+def test_a_clearance_keeps_the_contacts_the_metrics_see(tmp_path, ball_run):
+    """With --clearance the imprint stands off the part by that much, and the faces the fingers
+    close on are still their contacts: the same set, its patches, closure and epsilon as without
+    (the metrics read no contact at all, closure "none", when they looked only 0.05 mm out)."""
+    out = tmp_path / "c"
+    r = run_cli(PARTS / "ping_pong_ball.step", "-o", out, "--clearance", "0.1", "--no-verify", "-q")
+    assert r.returncode == 0, r.stderr
+    rep, rep0 = json.loads((out / "report.json").read_text()), ball_run[1]
+    m, m0 = rep["design"]["metrics"], rep0["design"]["metrics"]
+    assert rep["design"]["grasp_id"] == rep0["design"]["grasp_id"]
+    assert m["closure"] == m0["closure"] == "force"
+    for n, n0 in zip(m["contact_points"], m0["contact_points"]):
+        assert n >= 0.9 * n0 > 0
+    assert m["patch_epsilon"] == pytest.approx(m0["patch_epsilon"], rel=0.05)

@@ -37,14 +37,16 @@ MAX_PATCH_POINTS = 40
 PROBE_MM = 1e-4
 
 
-def contact_points(cloud_C: np.ndarray, finger_solids_C: list, deflection: float = 0.02) -> list[np.ndarray]:
-    """Indices of the cloud points within CONTACT_MM of each finger's surface (exact
-    point-to-triangle distances on a fine tessellation, whose chordal error is allowed for)."""
+def contact_points(cloud_C: np.ndarray, finger_solids_C: list, deflection: float = 0.02,
+                   clearances=None) -> list[np.ndarray]:
+    """Indices of the cloud points within CONTACT_MM of each finger's surface beyond its imprint's
+    clearance (``clearances``: one a finger, mm; None: 0), by exact point-to-triangle distances on
+    a fine tessellation, whose chordal error is allowed for: the faces the finger closes on."""
     from ..occ import mesh
 
     out = []
-    limit = CONTACT_MM + deflection + PROBE_MM
-    for solid in finger_solids_C:
+    for solid, c in zip(finger_solids_C, clearances or [0.0] * len(finger_solids_C)):
+        limit = CONTACT_MM + c + deflection + PROBE_MM
         d = MeshQuery(*mesh.shape_mesh(solid, deflection)).distances(cloud_C, limit)
         out.append(np.nonzero(d < limit)[0].astype(np.int64))
     return out
@@ -105,7 +107,8 @@ def _patches(arr, design):
     cloud_C = pose.to_C(arr.cloud.points)
     normals_C = arr.cloud.normals @ pose.R
     com_C = pose.to_C(arr.part.center_of_mass_mm[None])[0]
-    patches = contact_points(cloud_C, [b.solid for b in design.fingers])
+    clear = [max((t.clearance for t in b.params.tips), default=0.0) for b in design.fingers]  # --clearance
+    patches = contact_points(cloud_C, [b.solid for b in design.fingers], clearances=clear)
     chosen = np.concatenate([_spread(p, cloud_C, MAX_PATCH_POINTS) for p in patches]) if patches else np.empty(0, int)
     return cloud_C[chosen], normals_C[chosen], com_C, patches
 
