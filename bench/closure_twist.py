@@ -20,12 +20,15 @@ def free_twist(W, L: float) -> str:
     import numpy as np
     from scipy.optimize import linprog
 
-    s = np.linalg.svd(W, compute_uv=False)
-    res = linprog(-W.sum(axis=0), A_ub=-W, b_ub=np.zeros(len(W)), bounds=[(-1, 1)] * 6, method="highs")
+    _, s, Vt = np.linalg.svd(W, full_matrices=False)
     head = f"{len(W)} points, singular values / largest {np.round(s / s[0], 4).tolist()}"
-    if res.status != 0 or np.abs(res.x).max() < 1e-9:
-        return head + "; no free twist (the LP's form closure)"
-    xi = res.x
+    if s[5] <= 1e-9 * s[0]:  # a twist tangent at every point: W xi = 0
+        xi = Vt[5]
+    else:  # one that moves some points away from their contacts and none into them
+        res = linprog(-W.sum(axis=0), A_ub=-W, b_ub=np.zeros(len(W)), bounds=[(-1, 1)] * 6, method="highs")
+        if res.status != 0 or np.abs(res.x).max() < 1e-9:
+            return head + "; no free twist (the LP's form closure)"
+        xi = res.x
     v, w = xi[:3], xi[3:] / L
     tangent = int((np.abs(W @ xi) < 1e-6).sum())
     if np.linalg.norm(w) < 1e-9:
@@ -46,7 +49,6 @@ def main(argv=None) -> int:
     import gafd_cad.design.metrics as M
     from gafd_cad.cli import main as cli
     from gafd_cad.grasp import formclosure
-    from gafd_cad.meshquery import MeshQuery
     from gafd_cad.occ import mesh
     from gafd_cad.verify.inputs import from_folder
 
@@ -70,9 +72,7 @@ def main(argv=None) -> int:
     c, n = tri.mean(axis=1), np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     a = np.linalg.norm(n, axis=1)
     c, n = c[a > 1e-12], n[a > 1e-12] / a[a > 1e-12, None]
-    near = np.zeros(len(c), bool)
-    for f in inp.fingers:
-        near |= MeshQuery(*mesh.shape_mesh(f.solid, 0.005)).distances(c, 0.1) < M.CONTACT_MM + 0.005
+    near = np.unique(np.concatenate(M.contact_points(c, [f.solid for f in inp.fingers], deflection=0.005)))
     W = formclosure.frictionless_wrenches(c[near], -n[near], inp.com_C, inp.torque_length_mm)
     print(f"the part's tessellation at 0.005 mm (facet normals): LP margin {formclosure.margin(W):.3g}")
     print("  " + free_twist(W, inp.torque_length_mm))
