@@ -49,6 +49,7 @@ def design(part: Path, extra: list[str], out: Path, timeout: float) -> tuple[int
 #: (label, friction: None for the design's, the fingertips' collision geometry)
 MODES = [("design mu, height fields", None, "hfield"), ("mu 0, height fields", 0.0, "hfield"),
          ("mu 0, exact cells", 0.0, "cells")]
+MODE_KEYS = ("design", "hfield", "cells")  # --modes' names for MODES
 
 
 def margins(out: Path, force: float, mu: float | None, tips_as: str) -> dict:
@@ -85,7 +86,7 @@ def main(argv=None) -> int:
     ap.add_argument("--keep", type=Path, help="keep the design folders here (and reuse the ones already there)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--runs", default=",".join(DEFAULT_RUNS), help="of force, form, envelope")
-    ap.add_argument("--modes", default="design,hfield,cells",
+    ap.add_argument("--modes", default=",".join(MODE_KEYS),
                     help="of design (the design's friction, height fields), hfield and cells (--mu, height fields or "
                          "exact cells)")
     ap.add_argument("-o", "--out", type=Path, default=ROOT / "bench" / "results" / "form_margins.md")
@@ -104,7 +105,7 @@ def main(argv=None) -> int:
                     m = rep["design"]["metrics"]
                     row.update(closure=m["closure"], lp=m.get("form_closure_margin"),
                                volume=m["finger_volume_mm3"], weight_n=rep["part"]["mass_g"] * 9.81e-3)
-                    chosen = [m for key, m in zip(("design", "hfield", "cells"), MODES) if key in a.modes.split(",")]
+                    chosen = [m for key, m in zip(MODE_KEYS, MODES) if key in a.modes.split(",")]
                     row["modes"] = [dict(mode=label, **margins(out, a.grip_force, a.mu if mu is not None else None, tips))
                                     for label, mu, tips in chosen]
                 rows.append(row)
@@ -112,7 +113,7 @@ def main(argv=None) -> int:
     cmd = "python bench/form_margins.py" + (f" --mu {a.mu:g}" if a.mu else "") + \
         (f" --grip-force {a.grip_force:g}" if a.grip_force != 20 else "") + \
         (f" --runs {a.runs}" if a.runs != ",".join(DEFAULT_RUNS) else "") + \
-        (f" --modes {a.modes}" if a.modes != "design,hfield,cells" else "") + (" " + " ".join(a.parts) if a.parts else "")
+        (f" --modes {a.modes}" if a.modes != ",".join(MODE_KEYS) else "") + (" " + " ".join(a.parts) if a.parts else "")
     lines = [f"`{cmd}`: the nominal pick and the break-away margins at the nominal pose, grip {a.grip_force:g} N, in "
              "multiples of the part's weight (force: the pull before the part moves 1 mm in the hand; torque: over "
              "weight x L; 0 where the nominal pick did not hold the part); with the design's friction, then "

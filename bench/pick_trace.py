@@ -25,7 +25,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mu", type=float, default=None, help="simulate with this friction (default the design's)")
     ap.add_argument("--sim-tips", choices=("hfield", "cells"), default="hfield")
     ap.add_argument("--half-timestep", action="store_true", help="half the timestep and the contacts' time constant")
-    ap.add_argument("--grip-force", type=float, default=20.0)
+    ap.add_argument("--grip-force", type=float, default=None,
+                    help="N (default the stage's: the template's minimum, the payload's or the shake's force)")
     ap.add_argument("--trial", type=int, default=0, help="the stage's trial N (--seed 0) instead of the nominal pick")
     a = ap.parse_args(argv)
     import numpy as np
@@ -33,16 +34,17 @@ def main(argv=None) -> int:
 
     from gafd_cad.verify import scene, trial
     from gafd_cad.verify.inputs import from_folder
+    from gafd_cad.verify.handcheck import grip_force
     from gafd_cad.verify.stage import VerifyOptions, _errors, stage_geometry
 
     inp = from_folder(a.out)
     inp = inp if a.mu is None else replace(inp, mu=a.mu)
-    opts = VerifyOptions(trials=a.trial, settings=scene.SimSettings(tips_as=a.sim_tips)).resolved(inp.grooved)
+    opts = VerifyOptions(trials=a.trial, grip_force_n=a.grip_force,
+                         settings=scene.SimSettings(tips_as=a.sim_tips)).resolved(inp.grooved)
     part, fingers = stage_geometry(inp, opts)
-    s = opts.settings
-    if a.half_timestep:
-        s = replace(s, timestep_s=s.timestep_s / 2, solref=(s.solref[0] / 2, s.solref[1]))
-    pick = trial.Pick(scene.build(inp, part, fingers, s, a.grip_force).model(), trial.PickSpec.of(inp), s, a.grip_force)
+    s = opts.settings.halved() if a.half_timestep else opts.settings
+    force, _ = grip_force(inp, opts)
+    pick = trial.Pick(scene.build(inp, part, fingers, s, force).model(), trial.PickSpec.of(inp), s, force)
     log, rel = [], pick._rel
 
     def logged():  # the pick reads the part's pose in the hand every 4th step from the end of closing on
@@ -58,7 +60,7 @@ def main(argv=None) -> int:
     mm = np.array([np.linalg.norm(p - p0) * 1000 for _, p, _ in log])
     k = int(deg.argmax())
     sched = np.round(pick._schedule(), 3).tolist()
-    print(f"timestep {s.timestep_s * 1000:g} ms, mu {inp.mu:g}, tips {a.sim_tips}: {r.outcome} (slip {r.slip_mm:.3f} mm, "
+    print(f"timestep {s.timestep_s * 1000:g} ms, mu {inp.mu:g}, grip {force:g} N, tips {a.sim_tips}: {r.outcome} (slip {r.slip_mm:.3f} mm, "
           f"{r.slip_deg:.2f} deg; shortfall {r.shortfall_mm:.3f} mm); schedule (s) {sched}, the shake after the last")
     print(f"largest turn {deg[k]:.2f} deg at t {t[k]:.4f} s about {np.round(turn[k] / max(np.linalg.norm(turn[k]), 1e-12), 2)} "
           f"(hand frame); largest shift {mm.max():.3f} mm at t {t[mm.argmax()]:.4f} s; {int((deg > 1).sum())} of "

@@ -17,7 +17,8 @@ from conftest import CORPUS, PARTS, one_line_error, run_cli
 from simparts import box_grasp
 
 from gafd_cad.verify import outputs, scene, trial
-from gafd_cad.verify.stage import geometry
+from gafd_cad.verify.handcheck import grip_force
+from gafd_cad.verify.stage import VerifyOptions, geometry
 from gafd_cad.verify.verdict import wilson_lower
 
 mujoco = pytest.importorskip("mujoco")
@@ -181,6 +182,19 @@ def test_grip_force_stays_at_its_setting_through_the_hold_and_shake():
     assert r.outcome == "success", r
     assert abs(r.grip_force_n / 3.0 - 1) < 0.05 and r.grip_force_spread < 0.05, r
     assert r.rise_mm > 95.0 and r.slip_mm < 2.0
+
+
+def test_the_stage_grips_with_the_most_any_check_asks_within_the_template():
+    """The template's minimum, the payload check's force and the shake's: the most of them, capped
+    at the template's maximum; ``--grip-force`` over all of them."""
+    inp = box_grasp(grip_force_n=3.0)  # no contact normals: no shake force
+    opts = VerifyOptions().resolved(False)
+    assert grip_force(inp, opts) == (3.0, None)
+    assert grip_force(replace(inp, payload_force_n=12.5), opts)[0] == 12.5
+    assert grip_force(replace(inp, payload_force_n=80.0), opts)[0] == 30.0  # the maximum, 10 x 3 N
+    assert grip_force(inp, replace(opts, grip_force_n=7.0))[0] == 7.0
+    s = scene.SimSettings().halved()
+    assert s.timestep_s == pytest.approx(0.00025) and s.solref == pytest.approx((0.0005, 1.0))
 
 
 def test_the_shake_sorts_grips_by_hand_physics():

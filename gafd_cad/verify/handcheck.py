@@ -61,4 +61,14 @@ def shake_force(inp, s) -> float | None:
     return float(np.max(F))
 
 
-__all__ = ["disturbances", "shake_force"]
+def grip_force(inp, opts) -> tuple[float, float | None]:
+    """The force the stage grips with for resolved ``opts`` (``--grip-force``, else the most of the
+    template's minimum, the payload check's force and the shake's, within the template's maximum),
+    and the shake's force (None: see :func:`shake_force`)."""
+    hand = shake_force(inp, opts.settings)
+    force = opts.grip_force_n if opts.grip_force_n is not None else \
+        min(max(inp.grip_force_min_n, inp.payload_force_n, hand or 0.0), inp.grip_force_max_n or float("inf"))
+    return force, hand
+
+
+__all__ = ["disturbances", "grip_force", "shake_force"]

@@ -104,6 +104,11 @@ class SimSettings:
             s = replace(s, timestep_s=g, solref=(2 * g, s.solref[1]))
         return replace(s, groove_timestep_s=None)
 
+    def halved(self) -> "SimSettings":
+        """The same model integrated twice finer: half the timestep and half the contacts' time
+        constant (which MuJoCo wants at 2 timesteps at least)."""
+        return replace(self, timestep_s=self.timestep_s / 2, solref=(self.solref[0] / 2, self.solref[1]))
+
     @property
     def ccd_native(self) -> bool:
         return self.native_ccd if self.native_ccd is not None else self.tips_as != "hfield"

@@ -23,6 +23,7 @@ from ..errors import GeometryError
 from ..options import resolve_workers
 from . import memo
 from .collision import geometry
+from .handcheck import grip_force
 from .inputs import SimInputs
 from .pool import simulate
 from .scene import SimSettings, build
@@ -109,8 +110,6 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     import mujoco
 
     t0 = time.perf_counter()
-    from .handcheck import shake_force
-
     design_mu = inp.mu
     if opts.friction is not None:
         inp = replace(inp, mu=float(opts.friction))
@@ -119,9 +118,7 @@ def verify(inp: SimInputs, opts: VerifyOptions = VerifyOptions(), progress=None,
     if scene is not None:  # a given scene is run as it is: no switch of its tips, so no budget for one
         opts = _no_budget(opts)
 
-    hand = shake_force(inp, opts.settings)
-    force = opts.grip_force_n if opts.grip_force_n is not None else \
-        min(max(inp.grip_force_min_n, inp.payload_force_n, hand or 0.0), inp.grip_force_max_n or float("inf"))
+    force, hand = grip_force(inp, opts)
     spec = PickSpec.of(inp)
     passes = 2 if min(opts.refine_trials, opts.trials) > 0 else 1  # the refine pass builds them again, twice finer
     steps = passes * (1 + len(inp.fingers))  # the collision bodies built, for the geometry's progress
@@ -324,7 +321,7 @@ def _refine(inp, opts, force, spec, errors, results, workers, step=None, base=No
     if base is None:
         part, fingers = stage_geometry(inp, opts, step, finer=2)
     else:
-        (part, fingers), s = base, replace(s, timestep_s=s.timestep_s / 2, solref=(s.solref[0] / 2, s.solref[1]))
+        (part, fingers), s = base, s.halved()
     sc = build(inp, part, fingers, s, force)
     jobs = list(enumerate(errors))[1:1 + min(opts.refine_trials, opts.trials)]
     store = memo.Store(memo.key(sc, spec, s, force) if opts.reuse else None)
