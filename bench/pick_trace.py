@@ -65,6 +65,12 @@ def main(argv=None) -> int:
     print(f"largest turn {deg[k]:.2f} deg at t {t[k]:.4f} s about {np.round(turn[k] / max(np.linalg.norm(turn[k]), 1e-12), 2)} "
           f"(hand frame); largest shift {mm.max():.3f} mm at t {t[mm.argmax()]:.4f} s; {int((deg > 1).sum())} of "
           f"{len(deg)} readings (every 4th step, as the pick watches) past 1 deg; at the end {deg[-1]:.2f} deg, {mm[-1]:.3f} mm")
+    j = int(mm.argmax())
+    print(f"the largest shift as a vector in the hand frame (mm): {np.round((log[j][1] - p0) * 1000, 3).tolist()}")
+    marks = [x for x in sched if t[0] <= x <= t[-1]] + [t[-1]]
+    print("at each phase's end: " + "; ".join(
+        f"t {x:.3f} s {deg[i]:.2f} deg {np.round((log[i][1] - p0) * 1000, 2).tolist()} mm"
+        for x in marks for i in [int(np.searchsorted(t, x, side="right")) - 1]))
     for j in range(max(0, k - 5), min(len(log), k + 6)):
         print(f"  t {t[j]:.4f} s  {deg[j]:5.2f} deg  {mm[j]:.3f} mm")
     return 0

@@ -61,7 +61,8 @@ def options_from(args: argparse.Namespace) -> Options:
     """The run's :class:`Options` from the parsed command line."""
     tip = args.tip_size or (None, None)
     design = DesignOptions(tip_width_mm=tip[0], tip_height_mm=tip[1], tip_depth_mm=args.tip_depth,
-                           clearance_mm=args.clearance, position_error_mm=args.position_error,
+                           clearance_mm=args.clearance, side_clearance_mm=args.side_clearance,
+                           position_error_mm=args.position_error,
                            section_mm=args.section, gap_mm=args.gap, tip_style=args.tip_style,
                            flat_tips=args.tip_style == "pad")
     return Options(

@@ -90,20 +90,18 @@ def _verify_arguments(g, D) -> None:
     """The verification options, shared by the design run and ``gafd-cad verify``."""
     g.add_argument("--trials", type=_nonneg_int, default=D["trials"],
                    help=f"picks under pose error after the nominal one (default {D['trials']})")
-    g.add_argument("--pose-error", type=_pose_error, metavar="MM,DEG",
-                   help="the part's displacement before closing: +-MM in the table plane, +-DEG about the approach "
-                        "(default: twice --position-error, 5 deg)")
+    g.add_argument("--pose-error", type=_pose_error, metavar="MM,DEG", help="the part's displacement before closing: +-MM "
+                   "in the table plane, +-DEG about the approach (default: twice --position-error, 5 deg)")
     g.add_argument("--min-success", type=_fraction, default=D["min_success"],
                    help=f"success rate for the verdict pass (default {D['min_success']:g})")
-    g.add_argument("--grip-force", type=_positive_float, metavar="N",
-                   help="grip force in the simulation (default: the template's minimum, or the payload check's if more)")
+    g.add_argument("--grip-force", type=_positive_float, metavar="N", help="grip force in the simulation (default: the most "
+                   "of the template's minimum, the payload check's and the shake's by hand physics, within the template)")
     g.add_argument("--sim-tips", choices=("auto", "hfield", "cells"), default="auto", help="the fingertips in the simulation: "
                    "height fields, exact convex cells (slower to build, faster to collide), auto (default: cells for V-grooves)")
     g.add_argument("--timestep", type=_positive_float, metavar="MS", help="the simulation's timestep (default 0.5 ms, 0.125 "
                    "for V-grooves; the contacts' time constant is 2 timesteps): finer where the verdict says it matters")
-    g.add_argument("--fresh", action="store_true",
-                   help="simulate every pick again; by default a pick of the same model, settings and pose error "
-                        "run before is taken from the cache folder (MuJoCo runs are deterministic)")
+    g.add_argument("--fresh", action="store_true", help="simulate every pick again; by default a pick of the same model, "
+                   "settings and pose error run before is taken from the cache folder (MuJoCo runs are deterministic)")
 
 
 def build_verify_parser() -> argparse.ArgumentParser:
@@ -251,6 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="how far the tip block reaches past the contact into the part's contour (mm)")
     d.add_argument("--clearance", type=_nonneg_float, default=D["clearance_mm"], metavar="MM",
                    help="offset of the tip's imprint from the part (default 0: the exact contour)")
+    d.add_argument("--side-clearance", type=_nonneg_float, default=0.0, metavar="MM",
+                   help="more offset across the closing axis, on the imprint's walls along the stroke (default 0)")
     d.add_argument("--position-error", type=_nonneg_float, default=D["position_error_mm"], metavar="MM",
                    help=f"lead-in chamfers let the part self-centre within this error (default {D['position_error_mm']:g} mm)")
     d.add_argument("--section", type=_floats(2), metavar="T,W", help="finger body section thickness, width (mm)")

@@ -27,6 +27,7 @@ class DesignOptions:
     tip_height_mm: float | None = None  # along the approach
     tip_depth_mm: float | None = None  # how far the tip block reaches into the part side of the contact
     clearance_mm: float = 0.0  # offset of the imprint (0: the exact contour)
+    side_clearance_mm: float = 0.0  # more offset across the closing axis: the imprint's walls along the stroke
     position_error_mm: float = 1.0  # lead-in chamfers let the part self-centre within this error
     section_mm: tuple[float, float] | None = None  # body (thickness, width)
     gap_mm: float = 1.0  # free space kept between the fingers and anything they must not touch

@@ -34,6 +34,9 @@ class TipParams:
     height: float  # along z
     z_limit: float  # the block stops here on the table side (z of the table minus clearance)
     clearance: float = 0.0  # offset of the imprint from the workpiece (mm)
+    #: and this much more across the closing axis (the imprint cut by the part moved +-this along y):
+    #: a wrap's side walls along the stroke stand off the part instead of pinching it (mm)
+    side_clearance: float = 0.0
     chamfer: float = 0.0  # lead-in chamfer leg on the entry edges (mm)
     z_top: float | None = None  # the block stops here on the gripper's side (an envelope block: the part's top)
     vee_deg: float = 0.0  # --tip-style vee: the V-groove's half angle (0: the imprint), see design/vee.py
@@ -243,6 +246,15 @@ def grown(part_C, clearance: float, tips, whole: bool = True):
     return b.offset_near(part_C, lo, hi, clearance)
 
 
+def side_offsets(side: float) -> tuple:
+    """The moves along y (mm) the part cuts a tip at: 0, and +-``side`` with a side clearance.  Cut
+    one after the other (a fuse of the three copies fails on near-coincident faces: OpenCascade
+    returned an empty compound for a bent sheet moved 0.1 mm), they leave the walls facing +-y that
+    far off the part and the faces across the closing axis where they were (a face at angle a to
+    y: side x |cos a|)."""
+    return (0.0,) if side <= 0 else (0.0, side, -side)
+
+
 def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_budget_s: float | None = None) -> Built:
     """The finger as one valid solid in C: plate, body, bridges and tip blocks joined, then the
     workpiece (and its shadow at each tip) cut away, so nothing of the finger enters the part
@@ -253,7 +265,7 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
     in its params (``shadow: hull``); a rebuild of a finished design has no budget: it cuts the
     shadow its params name, so it makes the same solid the design loop did."""
     from ..occ import build as b
-    from ..occ import topo
+    from ..occ import topo, transform
 
     solid = build_plate(params.plate)
     if params.body is not None:
@@ -270,8 +282,10 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
     cut = solid
     notes = []
     tips = list(params.tips)
+    side = max((t.side_clearance for t in params.tips), default=0.0)
     for j, tool_j in enumerate((tool, *others)):
-        cut = b.cut(cut, tool_j)
+        for dy in side_offsets(side):  # its stroke shadow is the part's own: the walls open clear
+            cut = b.cut(cut, transform.translated(tool_j, [0.0, dy, 0.0]) if dy else tool_j)
         for i, tip in enumerate(tips):
             cut, note, hull = _cut_shadow(cut, tip, i, tool_j, shadow_budget_s)
             if hull and tip.shadow != "hull":  # recorded, so that a rebuild cuts the same shadow

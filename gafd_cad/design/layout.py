@@ -162,6 +162,7 @@ def _plan_jaw(k: int, sigma: float, pose: GraspPose, gripper: Gripper, mesh: Par
     z_top = float(mesh.nodes[:, 2].min()) if opts.tip_to_part_top else None
     tips = tuple(TipParams(contact=C[i].tolist(), beta=beta, depth_in=d_k, back=backs[i], width=w_k, height=h_t,
                            z_limit=table_limit, clearance=opts.clearance_mm,
+                           side_clearance=opts.side_clearance_mm,
                            chamfer=0.0 if opts.flat_tips else opts.position_error_mm,
                            z_top=z_top) for i in range(len(C)))
     bridges = ()

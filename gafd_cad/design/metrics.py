@@ -107,7 +107,8 @@ def _patches(arr, design):
     cloud_C = pose.to_C(arr.cloud.points)
     normals_C = arr.cloud.normals @ pose.R
     com_C = pose.to_C(arr.part.center_of_mass_mm[None])[0]
-    clear = [max((t.clearance for t in b.params.tips), default=0.0) for b in design.fingers]  # --clearance
+    clear = [max((t.clearance + t.side_clearance for t in b.params.tips), default=0.0)  # --clearance, --side-clearance
+             for b in design.fingers]
     patches = contact_points(cloud_C, [b.solid for b in design.fingers], clearances=clear)
     chosen = np.concatenate([_spread(p, cloud_C, MAX_PATCH_POINTS) for p in patches]) if patches else np.empty(0, int)
     return cloud_C[chosen], normals_C[chosen], com_C, patches
