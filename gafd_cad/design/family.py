@@ -85,6 +85,7 @@ def placements(members: list[Member], mode: str, clearance: float) -> list[Place
     z_ref = float(np.mean([t.contact[2] for f in ref.layout.fingers for t in f.tips]))
     y_hi = float(np.max(ref.pose.to_C(members[0].arr.cloud.mesh_nodes)[:, 1]))
     out = [Placement(0.0, (0.0, 0.0, 0.0))]
+    side = max((t.side_clearance for f in ref.layout.fingers for t in f.tips), default=0.0)  # --side-clearance
     for m in members[1:]:
         lay = m.design.layout
         d = float(np.mean([_sigma(f.jaw) * (_contacts_x(f) - _contacts_x(g))
@@ -93,7 +94,7 @@ def placements(members: list[Member], mode: str, clearance: float) -> list[Place
         dy = 0.0
         if mode == "side by side":
             ys = m.design.pose.to_C(m.arr.cloud.mesh_nodes)[:, 1]
-            dy = y_hi + SIDE_GAP_MM + 2 * clearance - float(ys.min())
+            dy = y_hi + SIDE_GAP_MM + 2 * (clearance + side) - float(ys.min())
             y_hi = float(ys.max()) + dy
         out.append(Placement(d, (0.0, dy, dz)))
     return out
