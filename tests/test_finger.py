@@ -12,7 +12,7 @@ import pytest
 from scipy import integrate
 
 from gafd_cad.design.finger import TipParams, tip_block, tip_shadow
-from gafd_cad.occ import build, topo
+from gafd_cad.occ import build, topo, transform
 
 R = 10.0
 
@@ -172,3 +172,17 @@ def test_a_side_clearance_frees_the_walls_along_the_stroke():
         gaps[c] = at
     assert gaps[0.0] == pytest.approx({"end": 0.0, "side": 0.0, "other side": 0.0}, abs=1e-6)
     assert gaps[0.2] == pytest.approx({"end": 0.0, "side": 0.2, "other side": 0.2}, abs=1e-6)
+
+    # a tab at the box's end, 1 mm wider each side: its stroke shadow leaves the wall inside the
+    # tip flush with the tab's sides, which slide along it as the finger opens, unless each moved
+    # copy's shadow is cut too
+    tabbed = build.fuse(part, build.box([-10.0, -6, -5], [-8.0, 6, 5]))
+    opened = {}
+    for c in (0.0, 0.2):
+        f = FingerParams(name="finger_1", jaw=1, tips=[replace(tip, side_clearance=c)], body=None, plate=plate,
+                         mount_frame_C=np.eye(4).tolist(), bridges=[[[-26.0, -4, -3], [-15.5, 4, 3]]])
+        built = build_finger(f, tabbed)
+        assert topo.is_valid(built.solid) and build.common_volume(built.solid, tabbed) == 0.0
+        assert topo.distance(built.solid, cq.Vertex.makeVertex(-10.0, 0, 0).wrapped) == pytest.approx(0.0, abs=1e-6)
+        opened[c] = topo.distance(transform.translated(built.solid, [-1.0, 0, 0]), tabbed)  # 1 mm open
+    assert opened[0.0] == pytest.approx(0.0, abs=1e-6) and opened[0.2] == pytest.approx(0.2, abs=1e-6)

@@ -248,10 +248,12 @@ def grown(part_C, clearance: float, tips, whole: bool = True):
 
 def side_offsets(side: float) -> tuple:
     """The moves along y (mm) the part cuts a tip at: 0, and +-``side`` with a side clearance.  Cut
-    one after the other (a fuse of the three copies fails on near-coincident faces: OpenCascade
-    returned an empty compound for a bent sheet moved 0.1 mm), they leave the walls facing +-y that
-    far off the part and the faces across the closing axis where they were (a face at angle a to
-    y: side x |cos a|)."""
+    one after the other, each with its stroke shadow (a fuse of the three copies fails on
+    near-coincident faces: OpenCascade returned an empty compound for a bent sheet moved 0.1 mm),
+    they leave the walls facing +-y that far off the part, the faces across the closing axis where
+    they were (a face at angle a to y: side x |cos a|), and the part's shadow's walls too: the
+    imprint's own shadow alone left a wall the part slid along, flush, through the last 4 mm of the
+    stroke (the corpus adapter block)."""
     return (0.0,) if side <= 0 else (0.0, side, -side)
 
 
@@ -284,14 +286,16 @@ def build(params: FingerParams, part_C, part_grown_C=None, others=(), shadow_bud
     tips = list(params.tips)
     side = max((t.side_clearance for t in params.tips), default=0.0)
     for j, tool_j in enumerate((tool, *others)):
-        for dy in side_offsets(side):  # its stroke shadow is the part's own: the walls open clear
-            cut = b.cut(cut, transform.translated(tool_j, [0.0, dy, 0.0]) if dy else tool_j)
-        for i, tip in enumerate(tips):
-            cut, note, hull = _cut_shadow(cut, tip, i, tool_j, shadow_budget_s)
-            if hull and tip.shadow != "hull":  # recorded, so that a rebuild cuts the same shadow
-                tips[i] = replace(tip, shadow="hull")
-            if note:
-                notes.append(f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {note}")
+        for dy in side_offsets(side):  # each copy with its stroke shadow: the walls stay clear along the stroke
+            moved = transform.translated(tool_j, [0.0, dy, 0.0]) if dy else tool_j
+            cut = b.cut(cut, moved)
+            for i, tip in enumerate(tips):
+                cut, note, hull = _cut_shadow(cut, tip, i, moved, shadow_budget_s)
+                if hull and tip.shadow != "hull":  # recorded, so that a rebuild cuts the same shadow
+                    tips[i] = tip = replace(tip, shadow="hull")
+                note = note and f"{params.name} tip {i + 1}" + (f" (part {j + 1})" if others else "") + f": {note}"
+                if note and note not in notes:
+                    notes.append(note)
     params = replace(params, tips=tips) if tips != list(params.tips) else params
     pieces = topo.subshapes(cut, "solid")
     if not pieces:
