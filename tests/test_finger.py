@@ -151,25 +151,31 @@ def test_clearance_grows_the_imprint():
     assert build.common_volume(built.solid, ball) == 0.0
 
 
+def _wrapping_box_end(part, side: float):
+    """A finger whose tip wraps the -x end of a box 10 mm across y (16 mm wide, 4 mm deep), built
+    on ``part`` with the side clearance ``side``: a valid solid, nothing of it in the part."""
+    from gafd_cad.design.finger import FingerParams, PlateParams
+    from gafd_cad.design.finger import build as build_finger
+
+    tip = TipParams(contact=[-10.0, 0, 0], beta=-1.0, depth_in=4.0, back=6.0, width=16.0, height=6.0, z_limit=1e9,
+                    side_clearance=side)
+    f = FingerParams(name="finger_1", jaw=1, tips=[tip], body=None, plate=PlateParams(lo=[-30.0, -5, -12], hi=[-26.0, 5, 12]),
+                     mount_frame_C=np.eye(4).tolist(), bridges=[[[-26.0, -4, -3], [-15.5, 4, 3]]])
+    built = build_finger(f, part)
+    assert topo.is_valid(built.solid) and build.common_volume(built.solid, part) == 0.0
+    return built.solid
+
+
 def test_a_side_clearance_frees_the_walls_along_the_stroke():
     """With --side-clearance a tip that wraps a box's end is cut by the box moved +-c across the
     closing axis: the pocket's floor (across the stroke) still touches the box's end, and the walls
     beside it (along the stroke) stand c off its sides; with no side clearance they touch."""
-    from gafd_cad.design.finger import FingerParams, PlateParams
-    from gafd_cad.design.finger import build as build_finger
-
     part = build.box([-10.0, -5, -5], [10.0, 5, 5])
-    tip = TipParams(contact=[-10.0, 0, 0], beta=-1.0, depth_in=4.0, back=6.0, width=16.0, height=6.0, z_limit=1e9)
-    plate = PlateParams(lo=[-30.0, -5, -12], hi=[-26.0, 5, 12])
     gaps = {}
     for c in (0.0, 0.2):
-        f = FingerParams(name="finger_1", jaw=1, tips=[replace(tip, side_clearance=c)], body=None, plate=plate,
-                         mount_frame_C=np.eye(4).tolist(), bridges=[[[-26.0, -4, -3], [-15.5, 4, 3]]])
-        built = build_finger(f, part)
-        assert topo.is_valid(built.solid) and build.common_volume(built.solid, part) == 0.0
-        at = {k: topo.distance(built.solid, cq.Vertex.makeVertex(*p).wrapped)
-              for k, p in (("end", (-10.0, 0, 0)), ("side", (-8.0, 5.0, 0)), ("other side", (-8.0, -5.0, 0)))}
-        gaps[c] = at
+        solid = _wrapping_box_end(part, c)
+        gaps[c] = {k: topo.distance(solid, cq.Vertex.makeVertex(*p).wrapped)
+                   for k, p in (("end", (-10.0, 0, 0)), ("side", (-8.0, 5.0, 0)), ("other side", (-8.0, -5.0, 0)))}
     assert gaps[0.0] == pytest.approx({"end": 0.0, "side": 0.0, "other side": 0.0}, abs=1e-6)
     assert gaps[0.2] == pytest.approx({"end": 0.0, "side": 0.2, "other side": 0.2}, abs=1e-6)
 
@@ -179,10 +185,7 @@ def test_a_side_clearance_frees_the_walls_along_the_stroke():
     tabbed = build.fuse(part, build.box([-10.0, -6, -5], [-8.0, 6, 5]))
     opened = {}
     for c in (0.0, 0.2):
-        f = FingerParams(name="finger_1", jaw=1, tips=[replace(tip, side_clearance=c)], body=None, plate=plate,
-                         mount_frame_C=np.eye(4).tolist(), bridges=[[[-26.0, -4, -3], [-15.5, 4, 3]]])
-        built = build_finger(f, tabbed)
-        assert topo.is_valid(built.solid) and build.common_volume(built.solid, tabbed) == 0.0
-        assert topo.distance(built.solid, cq.Vertex.makeVertex(-10.0, 0, 0).wrapped) == pytest.approx(0.0, abs=1e-6)
-        opened[c] = topo.distance(transform.translated(built.solid, [-1.0, 0, 0]), tabbed)  # 1 mm open
+        solid = _wrapping_box_end(tabbed, c)
+        assert topo.distance(solid, cq.Vertex.makeVertex(-10.0, 0, 0).wrapped) == pytest.approx(0.0, abs=1e-6)
+        opened[c] = topo.distance(transform.translated(solid, [-1.0, 0, 0]), tabbed)  # 1 mm open
     assert opened[0.0] == pytest.approx(0.0, abs=1e-6) and opened[0.2] == pytest.approx(0.2, abs=1e-6)
